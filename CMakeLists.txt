@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.18)
+project(texsal VERSION 0.1.0 LANGUAGES CXX C)
+
+# Release by default: the geometry and network code is 10-50x slower without optimisation.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(TEXSAL_BUILD_TESTS "Build the GoogleTest suites (tests/)" ON)
+option(TEXSAL_BUILD_BENCH "Build the benchmarks (bench/)" ON)
+option(TEXSAL_BUILD_FUZZ "Build the libFuzzer targets (fuzz/, needs clang)" OFF)
+option(TEXSAL_WITH_TORCH "Build the LibTorch network module (src/texsal/nn)" OFF)
+option(TEXSAL_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+set(TEXSAL_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder with the shared meshes and reference vectors (tests and benchmarks read it)")
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(TexsalModule)
+
+if(TEXSAL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(tinyobjloader REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+
+# Module graph (DESIGN.md): mesh <- texture <- raycast <- gaze / saliency / simplify <- nn <- cli.
+add_subdirectory(src/texsal/mesh)
+add_subdirectory(src/texsal/texture)
+add_subdirectory(src/texsal/saliency)
+if(TEXSAL_WITH_TORCH)
+  add_subdirectory(src/texsal/nn)
+endif()
+add_subdirectory(src/cli)
+
+if(TEXSAL_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(TEXSAL_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(TEXSAL_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -1,0 +1,1 @@
+texsal_add_module(saliency DEPS texsal::mesh texsal::texture)

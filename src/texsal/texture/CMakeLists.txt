@@ -1,0 +1,1 @@
+texsal_add_module(texture DEPS texsal::mesh)

@@ -1,0 +1,51 @@
+// Shared test helpers: tiny procedural meshes (pmp tests/helpers.h style), the shared data folder,
+// temporary folders, and running the texsal binary.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "texsal/mesh/textured_mesh.h"
+
+namespace texsal::test {
+
+/// ../shared/data (env TEXSAL_SHARED_DATA overrides the configure-time default).
+std::string shared_data();
+/// shared_data() + "/meshes/" + rel.
+std::string shared_mesh(const std::string& rel);
+/// A fresh empty folder under the build tree's temp area, unique per call.
+std::string temp_dir(const std::string& tag);
+/// Writes text to a file (creating folders); returns the path.
+std::string write_text(const std::string& path, const std::string& text);
+
+/// Regular tetrahedron (closed 2-manifold, 4 faces), outward normals, no UVs.
+TexturedMesh tetrahedron();
+/// Unit cube of 12 triangles, closed, outward normals, per-face-corner UVs on a 2x... atlas with seams
+/// (24 distinct UVs), one material without image.
+TexturedMesh cube();
+/// Open strip of 2*n triangles in the z = 0 plane (n quads), UVs = xy / n.
+TexturedMesh open_strip(int n);
+/// Two triangles sharing an edge in position but with different UVs on it (a UV seam), and
+/// positions duplicated as a glTF exporter would write them (6 vertices).
+TexturedMesh seam_strip();
+/// Three triangles sharing one edge (a non-manifold fan).
+TexturedMesh nonmanifold_fan();
+/// UV sphere-like closed mesh: icosphere subdivided `level` times (20 * 4^level faces), radius r.
+TexturedMesh icosphere(int level, double radius = 1.0);
+/// A w x h RGB image filled by f(x, y) -> {r,g,b}.
+Image make_image(int w, int h, unsigned (*rgb)(int x, int y));
+
+/// Runs "<texsal binary> args" through the shell; returns the exit code, captures stdout and stderr.
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+RunResult run_texsal(const std::string& args);
+
+std::string read_text(const std::string& path);
+bool file_exists(const std::string& path);
+/// Lists file names in a folder (not recursive), sorted.
+std::vector<std::string> list_dir(const std::string& dir);
+
+}  // namespace texsal::test
