@@ -7,4 +7,6 @@ if(TEXSAL_WITH_TORCH)
   target_compile_definitions(texsal PRIVATE TEXSAL_WITH_TORCH=1)
 endif()
 texsal_warnings(texsal)
+# build/texsal, where the README and scripts expect it.
+set_target_properties(texsal PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 install(TARGETS texsal RUNTIME DESTINATION bin)

@@ -22,7 +22,9 @@ std::string shared_data() {
   return TEXSAL_SHARED_DATA_DEFAULT;
 }
 
-std::string shared_mesh(const std::string& rel) { return shared_data() + "/meshes/" + rel; }
+std::string shared_mesh(const std::string& rel) {
+  return shared_data() + "/meshes/" + rel;
+}
 
 std::string temp_dir(const std::string& tag) {
   static std::atomic<int> counter{0};
@@ -48,7 +50,9 @@ std::string read_text(const std::string& path) {
   return ss.str();
 }
 
-bool file_exists(const std::string& path) { return fs::exists(path); }
+bool file_exists(const std::string& path) {
+  return fs::exists(path);
+}
 
 std::vector<std::string> list_dir(const std::string& dir) {
   std::vector<std::string> names;
@@ -176,9 +180,9 @@ TexturedMesh nonmanifold_fan() {
 TexturedMesh icosphere(int level, double radius) {
   TexturedMesh m;
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0},   {-1, -t, 0}, {1, -t, 0},
-                                    {0, -1, t}, {0, 1, t},   {0, -1, -t}, {0, 1, -t},
-                                    {t, 0, -1}, {t, 0, 1},   {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
+                                    {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
+                                    {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
   std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
                                        {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
                                        {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},

@@ -20,8 +20,8 @@ std::string write_text(const std::string& path, const std::string& text);
 
 /// Regular tetrahedron (closed 2-manifold, 4 faces), outward normals, no UVs.
 TexturedMesh tetrahedron();
-/// Unit cube of 12 triangles, closed, outward normals, per-face-corner UVs on a 2x... atlas with seams
-/// (24 distinct UVs), one material without image.
+/// Unit cube of 12 triangles, closed, outward normals, per-face-corner UVs on a 2x... atlas with
+/// seams (24 distinct UVs), one material without image.
 TexturedMesh cube();
 /// Open strip of 2*n triangles in the z = 0 plane (n quads), UVs = xy / n.
 TexturedMesh open_strip(int n);
@@ -35,7 +35,8 @@ TexturedMesh icosphere(int level, double radius = 1.0);
 /// A w x h RGB image filled by f(x, y) -> {r,g,b}.
 Image make_image(int w, int h, unsigned (*rgb)(int x, int y));
 
-/// Runs "<texsal binary> args" through the shell; returns the exit code, captures stdout and stderr.
+/// Runs "<texsal binary> args" through the shell; returns the exit code, captures stdout and
+/// stderr.
 struct RunResult {
   int exit_code = -1;
   std::string out;

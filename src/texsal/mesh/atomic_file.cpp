@@ -83,4 +83,9 @@ void ensure_directory(const std::string& dir) {
   }
 }
 
+void ensure_parent_directory(const std::string& path) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty()) ensure_directory(parent.string());
+}
+
 }  // namespace texsal

@@ -42,5 +42,7 @@ std::vector<uint8_t> read_file_bytes(const std::string& path);
 
 /// Creates `dir` and its parents if missing. Throws IOError if it cannot.
 void ensure_directory(const std::string& dir);
+/// Creates the folder that will hold `path` (nothing if it has no folder part).
+void ensure_parent_directory(const std::string& path);
 
 }  // namespace texsal

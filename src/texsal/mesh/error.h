@@ -1,8 +1,8 @@
 // Exceptions for user-facing errors (pmp exceptions.h style).
 //
-// Every message says what is wrong, where (file, line, face or vertex index) and, where there is one,
-// how to fix it, in a single line: the CLI prints what() as is and exits non-zero.
-// `assert` is for programmer errors only.
+// Every message says what is wrong, where (file, line, face or vertex index) and, where there is
+// one, how to fix it, in a single line: the CLI prints what() as is and exits non-zero. `assert` is
+// for programmer errors only.
 #pragma once
 
 #include <stdexcept>
@@ -22,7 +22,8 @@ class IOError : public Error {
   using Error::Error;
 };
 
-/// A file or argument was read but its content is wrong (syntax, ranges, counts, non-finite values).
+/// A file or argument was read but its content is wrong (syntax, ranges, counts, non-finite
+/// values).
 class InvalidInputError : public Error {
  public:
   using Error::Error;

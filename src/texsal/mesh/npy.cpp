@@ -40,7 +40,8 @@ void write_npy_impl(const std::string& path, const T* values, size_t count, cons
   }
   std::ostringstream dict;
   dict << "{'descr': '" << descr << "', 'fortran_order': False, 'shape': (";
-  for (size_t i = 0; i < shape.size(); ++i) dict << shape[i] << (shape.size() == 1 || i + 1 < shape.size() ? ", " : "");
+  for (size_t i = 0; i < shape.size(); ++i)
+    dict << shape[i] << (shape.size() == 1 || i + 1 < shape.size() ? ", " : "");
   dict << "), }";
   std::string header = dict.str();
   // Magic (6) + version (2) + header length (2) + header, padded with spaces to 64 bytes, '\n'.
@@ -72,19 +73,43 @@ static std::vector<Out> convert(const NpyArray& a) {
   std::vector<Out> out(static_cast<size_t>(n));
   const uint8_t* p = a.data.data();
   for (int64_t i = 0; i < n; ++i) {
-    if (a.dtype == "<f4") { float v; std::memcpy(&v, p + 4 * i, 4); out[i] = static_cast<Out>(v); }
-    else if (a.dtype == "<f8") { double v; std::memcpy(&v, p + 8 * i, 8); out[i] = static_cast<Out>(v); }
-    else if (a.dtype == "<i4") { int32_t v; std::memcpy(&v, p + 4 * i, 4); out[i] = static_cast<Out>(v); }
-    else if (a.dtype == "<i8") { int64_t v; std::memcpy(&v, p + 8 * i, 8); out[i] = static_cast<Out>(v); }
-    else if (a.dtype == "<u4") { uint32_t v; std::memcpy(&v, p + 4 * i, 4); out[i] = static_cast<Out>(v); }
-    else if (a.dtype == "<u8") { uint64_t v; std::memcpy(&v, p + 8 * i, 8); out[i] = static_cast<Out>(v); }
-    else { out[i] = static_cast<Out>(p[i]); }
+    if (a.dtype == "<f4") {
+      float v;
+      std::memcpy(&v, p + 4 * i, 4);
+      out[i] = static_cast<Out>(v);
+    } else if (a.dtype == "<f8") {
+      double v;
+      std::memcpy(&v, p + 8 * i, 8);
+      out[i] = static_cast<Out>(v);
+    } else if (a.dtype == "<i4") {
+      int32_t v;
+      std::memcpy(&v, p + 4 * i, 4);
+      out[i] = static_cast<Out>(v);
+    } else if (a.dtype == "<i8") {
+      int64_t v;
+      std::memcpy(&v, p + 8 * i, 8);
+      out[i] = static_cast<Out>(v);
+    } else if (a.dtype == "<u4") {
+      uint32_t v;
+      std::memcpy(&v, p + 4 * i, 4);
+      out[i] = static_cast<Out>(v);
+    } else if (a.dtype == "<u8") {
+      uint64_t v;
+      std::memcpy(&v, p + 8 * i, 8);
+      out[i] = static_cast<Out>(v);
+    } else {
+      out[i] = static_cast<Out>(p[i]);
+    }
   }
   return out;
 }
 
-std::vector<double> NpyArray::as_double() const { return convert<double>(*this); }
-std::vector<int64_t> NpyArray::as_int64() const { return convert<int64_t>(*this); }
+std::vector<double> NpyArray::as_double() const {
+  return convert<double>(*this);
+}
+std::vector<int64_t> NpyArray::as_int64() const {
+  return convert<int64_t>(*this);
+}
 
 NpyArray read_npy(const std::string& path) {
   const std::vector<uint8_t> bytes = read_file_bytes(path);
@@ -97,7 +122,8 @@ NpyArray read_npy(const std::string& path) {
     header_len = bytes[8] | (bytes[9] << 8);
     offset = 10;
   } else if (bytes.size() >= 12) {
-    header_len = bytes[8] | (bytes[9] << 8) | (bytes[10] << 16) | (static_cast<size_t>(bytes[11]) << 24);
+    header_len =
+        bytes[8] | (bytes[9] << 8) | (bytes[10] << 16) | (static_cast<size_t>(bytes[11]) << 24);
     offset = 12;
   }
   if (offset == 0 || offset + header_len > bytes.size()) {

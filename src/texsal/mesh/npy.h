@@ -9,11 +9,11 @@
 namespace texsal {
 
 struct NpyArray {
-  std::string dtype;               ///< numpy descr: "<f4", "<f8", "<i4", "<i8", "|u1"
+  std::string dtype;  ///< numpy descr: "<f4", "<f8", "<i4", "<i8", "|u1"
   std::vector<int64_t> shape;
-  std::vector<uint8_t> data;       ///< raw little-endian bytes, C order
+  std::vector<uint8_t> data;  ///< raw little-endian bytes, C order
 
-  int64_t size() const;            ///< product of shape
+  int64_t size() const;  ///< product of shape
   /// Values converted to double / int64 (any supported dtype).
   std::vector<double> as_double() const;
   std::vector<int64_t> as_int64() const;

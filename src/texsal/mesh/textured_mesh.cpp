@@ -1,5 +1,6 @@
 #include "texsal/mesh/textured_mesh.h"
 
+#include <Eigen/Geometry>  // Vector3d::cross in count_degenerate_faces
 #include <cmath>
 #include <limits>
 #include <string>
@@ -22,7 +23,8 @@ const Image* TexturedMesh::face_image(int32_t f) const {
 
 void validate(const TexturedMesh& mesh) {
   const std::string& src = mesh.source_path.empty() ? std::string("mesh") : mesh.source_path;
-  if (mesh.positions.size() % 3 != 0) throw InvalidInputError(src + ": positions not a multiple of 3");
+  if (mesh.positions.size() % 3 != 0)
+    throw InvalidInputError(src + ": positions not a multiple of 3");
   if (mesh.faces.size() % 3 != 0) throw InvalidInputError(src + ": faces not a multiple of 3");
   if (mesh.faces.empty()) {
     throw InvalidInputError(src + ": the mesh has no faces; export it with triangles or polygons");
@@ -40,9 +42,10 @@ void validate(const TexturedMesh& mesh) {
     for (int c = 0; c < 3; ++c) {
       const int32_t v = mesh.faces[3 * f + c];
       if (v < 0 || v >= nv) {
-        throw InvalidInputError(src + ": face " + std::to_string(f) + " references vertex " +
-                                std::to_string(v + 1) + " but the mesh has " + std::to_string(nv) +
-                                " vertices (1-based); the file is truncated or its indices are wrong");
+        throw InvalidInputError(
+            src + ": face " + std::to_string(f) + " references vertex " + std::to_string(v + 1) +
+            " but the mesh has " + std::to_string(nv) +
+            " vertices (1-based); the file is truncated or its indices are wrong");
       }
     }
   }
@@ -54,8 +57,9 @@ void validate(const TexturedMesh& mesh) {
       for (int c = 0; c < 3; ++c) {
         const int32_t t = mesh.face_uvs[3 * f + c];
         if (t != kNone && (t < 0 || t >= nt)) {
-          throw InvalidInputError(src + ": face " + std::to_string(f) + " references texture coordinate " +
-                                  std::to_string(t + 1) + " but the mesh has " + std::to_string(nt));
+          throw InvalidInputError(src + ": face " + std::to_string(f) +
+                                  " references texture coordinate " + std::to_string(t + 1) +
+                                  " but the mesh has " + std::to_string(nt));
         }
       }
     }
@@ -77,7 +81,8 @@ void validate(const TexturedMesh& mesh) {
   }
   for (const Material& m : mesh.materials) {
     if (m.base_color_image != kNone &&
-        (m.base_color_image < 0 || m.base_color_image >= static_cast<int32_t>(mesh.images.size()))) {
+        (m.base_color_image < 0 ||
+         m.base_color_image >= static_cast<int32_t>(mesh.images.size()))) {
       throw InvalidInputError(src + ": material '" + m.name + "' references a missing image");
     }
   }

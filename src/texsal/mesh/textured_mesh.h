@@ -22,11 +22,17 @@ inline constexpr int32_t kNone = -1;
 
 enum class WrapMode { kRepeat, kClampToEdge, kMirroredRepeat };
 
-/// KHR_texture_transform / OBJ -o -s: uv' = offset + R(rotation) * (scale * uv).
+/// Texture-coordinate transform of a material (OBJ map_Kd -o/-s, glTF KHR_texture_transform), in
+/// texsal's v-up UV space: uv' = offset + R(rotation) * (scale .* uv), with
+/// R(r) = [[cos r, -sin r], [sin r, cos r]] (counter-clockwise with v up). A glTF
+/// KHR_texture_transform, defined in glTF's v-down space as o + Rk(r) S uv with
+/// Rk(r) = [[cos r, sin r], [-sin r, cos r]] (the spec's worked example, what viewers do), is
+/// converted at load time (gltf_io.h): rotation r and scale s unchanged,
+/// offset = (ox + sin r * sy, 1 - oy - cos r * sy).
 struct UvTransform {
   std::array<float, 2> offset{0.f, 0.f};
   std::array<float, 2> scale{1.f, 1.f};
-  float rotation = 0.f;  ///< radians, counter-clockwise in UV space as glTF defines it
+  float rotation = 0.f;  ///< radians
   bool is_identity() const {
     return offset[0] == 0.f && offset[1] == 0.f && scale[0] == 1.f && scale[1] == 1.f &&
            rotation == 0.f;
@@ -35,23 +41,25 @@ struct UvTransform {
 
 struct Material {
   std::string name;
-  std::array<float, 4> base_color{1.f, 1.f, 1.f, 1.f};  ///< linear RGBA factor (OBJ Kd, glTF factor)
-  int32_t base_color_image = kNone;  ///< index into TexturedMesh::images, or kNone
+  std::array<float, 4> base_color{1.f, 1.f, 1.f,
+                                  1.f};  ///< linear RGBA factor (OBJ Kd, glTF factor)
+  int32_t base_color_image = kNone;      ///< index into TexturedMesh::images, or kNone
   WrapMode wrap_u = WrapMode::kRepeat;
   WrapMode wrap_v = WrapMode::kRepeat;
   UvTransform uv_transform;
 };
 
 struct TexturedMesh {
-  std::vector<float> positions;         ///< #V x 3, model units
-  std::vector<int32_t> faces;           ///< #F x 3 vertex indices, counter-clockwise = front
-  std::vector<float> uvs;               ///< #UV x 2 texture coordinates (u, v), v up (OBJ/GL convention)
-  std::vector<int32_t> face_uvs;        ///< #F x 3 corner indices into uvs, kNone where a corner has no UV
+  std::vector<float> positions;  ///< #V x 3, model units
+  std::vector<int32_t> faces;    ///< #F x 3 vertex indices, counter-clockwise = front
+  std::vector<float> uvs;        ///< #UV x 2 texture coordinates (u, v), v up (OBJ/GL convention)
+  std::vector<int32_t>
+      face_uvs;  ///< #F x 3 corner indices into uvs, kNone where a corner has no UV
   std::vector<int32_t> face_materials;  ///< #F material index into materials, or kNone
   std::vector<Material> materials;
-  std::vector<Image> images;            ///< decoded images referenced by materials
-  std::vector<float> colors;            ///< #V x 3 vertex colours in [0,1], or empty
-  std::string source_path;              ///< file it was loaded from, for messages
+  std::vector<Image> images;  ///< decoded images referenced by materials
+  std::vector<float> colors;  ///< #V x 3 vertex colours in [0,1], or empty
+  std::string source_path;    ///< file it was loaded from, for messages
 
   int32_t num_vertices() const { return static_cast<int32_t>(positions.size() / 3); }
   int32_t num_faces() const { return static_cast<int32_t>(faces.size() / 3); }

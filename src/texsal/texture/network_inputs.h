@@ -16,9 +16,11 @@ struct NetworkInputOptions {
   /// The texture's shorter side is resized to this (torchvision Resize: bilinear, align_corners
   /// false, no antialias). The published code uses 1024.
   int texture_size = 1024;
-  /// ImageNet mean/std normalisation of the texture (the published code does it at train time only).
+  /// ImageNet mean/std normalisation of the texture (the published code does it at train time
+  /// only).
   bool imagenet_normalize = false;
-  /// Throw on zero-area faces (their normal is undefined). false: zero normal, as the published code.
+  /// Throw on zero-area faces (their normal is undefined). false: zero normal, as the published
+  /// code.
   bool reject_degenerate = true;
 };
 
@@ -32,15 +34,15 @@ struct NetworkInputs {
   std::vector<int64_t> ring_2;     ///< [F,6]
   std::vector<int64_t> ring_3;     ///< [F,12]
   std::vector<float> uv_grid;      ///< [F,9,9,3]
-  std::vector<float> texture;      ///< [3,H,W], rows flipped (row 0 = bottom, v = 0), values in [0,1]
+  std::vector<float> texture;  ///< [3,H,W], rows flipped (row 0 = bottom, v = 0), values in [0,1]
   int64_t texture_height = 0;
   int64_t texture_width = 0;
   int32_t texture_material = kNone;  ///< the material whose image was used
 };
 
 /// Texture choice: the published code reads one image. texsal uses the image of the material that
-/// covers the most faces; faces of other materials still sample that image (warned by the caller via
-/// `texture_material`). A mesh without any image gets a white texture of texture_size^2.
+/// covers the most faces; faces of other materials still sample that image (warned by the caller
+/// via `texture_material`). A mesh without any image gets a white texture of texture_size^2.
 NetworkInputs prepare_network_inputs(const TexturedMesh& mesh, const Topology& topology,
                                      const NetworkInputOptions& options = {});
 

@@ -17,10 +17,11 @@ inline constexpr int kGridSize = 9;
 /// X varies along i and Y along j. Faces without UVs get the grid of the point (0,0).
 std::vector<float> compute_uv_grids(const TexturedMesh& mesh);
 
-/// Per-face texture colour variance over the 9x9 grid points (the grid's (u,v) = ((x+1)/2, (y+1)/2)),
-/// sampled through the face's material (uv transform, wrap modes, base colour factor) with `filter`.
-/// Colour space: sRGB-encoded RGB in [0,1] as stored in the image; the value is the sum of the three
-/// channel variances (population variance over the 81 samples). Faces without an image: 0.
+/// Per-face texture colour variance over the 9x9 grid points (the grid's (u,v) = ((x+1)/2,
+/// (y+1)/2)), sampled through the face's material (uv transform, wrap modes, base colour factor)
+/// with `filter`. Colour space: sRGB-encoded RGB in [0,1] as stored in the image; the value is the
+/// sum of the three channel variances (population variance over the 81 samples). Faces without an
+/// image: 0.
 std::vector<float> face_color_variance(const TexturedMesh& mesh, Filter filter = Filter::kBilinear);
 
 }  // namespace texsal
