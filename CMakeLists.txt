@@ -17,8 +17,18 @@ option(TEXSAL_BUILD_BENCH "Build the benchmarks (bench/)" ON)
 option(TEXSAL_BUILD_FUZZ "Build the libFuzzer targets (fuzz/, needs clang)" OFF)
 option(TEXSAL_WITH_TORCH "Build the LibTorch network module (src/texsal/nn)" OFF)
 option(TEXSAL_SANITIZE "Build with -fsanitize=address,undefined" OFF)
-set(TEXSAL_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
+# The shared meshes and reference vectors sit beside the checkout (../shared/data); a clone
+# elsewhere falls back to the workplace's /work/shared/data.
+set(_texsal_shared_default "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data")
+if(NOT EXISTS "${_texsal_shared_default}/meshes" AND EXISTS "/work/shared/data/meshes")
+  set(_texsal_shared_default "/work/shared/data")
+endif()
+set(TEXSAL_SHARED_DATA "${_texsal_shared_default}" CACHE PATH
     "Folder with the shared meshes and reference vectors (tests and benchmarks read it)")
+if(NOT EXISTS "${TEXSAL_SHARED_DATA}/meshes")
+  message(WARNING "TEXSAL_SHARED_DATA=${TEXSAL_SHARED_DATA} has no meshes/: the tests that read "
+                  "shared meshes will fail; pass -DTEXSAL_SHARED_DATA=<path to shared/data>")
+endif()
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(TexsalModule)
