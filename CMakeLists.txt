@@ -48,11 +48,18 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 # Module graph (DESIGN.md): mesh <- texture <- raycast <- gaze / saliency / simplify <- nn <- cli.
-add_subdirectory(src/texsal/mesh)
-add_subdirectory(src/texsal/texture)
-add_subdirectory(src/texsal/saliency)
+# Every module folder with a CMakeLists.txt is built (nn only with TEXSAL_WITH_TORCH).
+set(TEXSAL_MODULES mesh texture raycast gaze saliency simplify render)
+set(TEXSAL_BUILT_MODULES)
+foreach(module ${TEXSAL_MODULES})
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/texsal/${module}/CMakeLists.txt")
+    add_subdirectory(src/texsal/${module})
+    list(APPEND TEXSAL_BUILT_MODULES ${module})
+  endif()
+endforeach()
 if(TEXSAL_WITH_TORCH)
   add_subdirectory(src/texsal/nn)
+  list(APPEND TEXSAL_BUILT_MODULES nn)
 endif()
 add_subdirectory(src/cli)
 

@@ -3,7 +3,16 @@ file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.c
 foreach(src ${bench_sources})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE texsal::mesh texsal::texture texsal::saliency)
+  foreach(module ${TEXSAL_BUILT_MODULES})
+    target_link_libraries(${name} PRIVATE texsal::${module})
+  endforeach()
   target_compile_definitions(${name} PRIVATE TEXSAL_SHARED_DATA_DEFAULT="${TEXSAL_SHARED_DATA}")
   texsal_warnings(${name})
 endforeach()
+
+# Peers measured beside texsal (bench only, never a dependency of the library).
+find_package(meshoptimizer QUIET)
+if(TARGET simplify_bench AND TARGET meshoptimizer::meshoptimizer)
+  target_link_libraries(simplify_bench PRIVATE meshoptimizer::meshoptimizer)
+  target_compile_definitions(simplify_bench PRIVATE TEXSAL_HAVE_MESHOPTIMIZER=1)
+endif()

@@ -1,9 +1,10 @@
 file(GLOB cli_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
 add_executable(texsal ${cli_sources})
-target_link_libraries(texsal PRIVATE texsal::mesh texsal::texture texsal::saliency CLI11::CLI11
-                                     nlohmann_json::nlohmann_json)
+target_link_libraries(texsal PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
+foreach(module ${TEXSAL_BUILT_MODULES})
+  target_link_libraries(texsal PRIVATE texsal::${module})
+endforeach()
 if(TEXSAL_WITH_TORCH)
-  target_link_libraries(texsal PRIVATE texsal::nn)
   target_compile_definitions(texsal PRIVATE TEXSAL_WITH_TORCH=1)
 endif()
 texsal_warnings(texsal)

@@ -1,14 +1,35 @@
-// The texsal subcommands: one file each, registered on the CLI11 app by main.cpp.
-// Each add_* function creates its subcommand and sets its callback; callbacks throw texsal::Error
-// for user errors, which main() prints as one line on stderr with a non-zero exit.
+// The texsal subcommands: one file each (src/cli/<name>.cpp). Each file registers its subcommand
+// with TEXSAL_REGISTER_COMMAND, so adding a command touches no shared file. The factory creates
+// the CLI11 subcommand and sets its callback; callbacks throw texsal::Error for user errors, which
+// main() prints as one line on stderr with a non-zero exit.
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <vector>
 
 namespace texsal::cli {
 
-void add_info_command(CLI::App& app);
-void add_prepare_command(CLI::App& app);
-void add_export_command(CLI::App& app);
+using CommandFactory = void (*)(CLI::App& app);
+
+struct CommandEntry {
+  int order;  ///< position in --help (lower first)
+  CommandFactory factory;
+};
+
+/// All registered commands (filled by static registration before main runs).
+std::vector<CommandEntry>& command_registry();
+
+struct CommandRegistration {
+  CommandRegistration(int order, CommandFactory factory) {
+    command_registry().push_back({order, factory});
+  }
+};
 
 }  // namespace texsal::cli
+
+#define TEXSAL_CLI_CONCAT_INNER(a, b) a##b
+#define TEXSAL_CLI_CONCAT(a, b) TEXSAL_CLI_CONCAT_INNER(a, b)
+/// TEXSAL_REGISTER_COMMAND(30, add_export_command): registers a factory at file scope.
+#define TEXSAL_REGISTER_COMMAND(order, factory)                                               \
+  static const ::texsal::cli::CommandRegistration TEXSAL_CLI_CONCAT(kRegistration, __LINE__)( \
+      order, factory)

@@ -68,6 +68,7 @@ HeatmapOptions parse_range(const std::string& range, bool is_feature) {
 
 }  // namespace
 
+namespace {
 void add_export_command(CLI::App& app) {
   auto a = std::make_shared<ExportArgs>();
   CLI::App* cmd = app.add_subcommand(
@@ -134,5 +135,9 @@ void add_export_command(CLI::App& app) {
                 a->colormap.c_str(), static_cast<double>(range[0]), static_cast<double>(range[1]));
   });
 }
+
+}  // namespace
+
+TEXSAL_REGISTER_COMMAND(30, add_export_command);
 
 }  // namespace texsal::cli

@@ -143,6 +143,7 @@ void print_text(const nlohmann::json& j) {
 
 }  // namespace
 
+namespace {
 void add_info_command(CLI::App& app) {
   auto args = std::make_shared<InfoArgs>();
   CLI::App* cmd =
@@ -160,5 +161,9 @@ void add_info_command(CLI::App& app) {
     }
   });
 }
+
+}  // namespace
+
+TEXSAL_REGISTER_COMMAND(10, add_info_command);
 
 }  // namespace texsal::cli

@@ -20,6 +20,7 @@ struct PrepareArgs {
 };
 }  // namespace
 
+namespace {
 void add_prepare_command(CLI::App& app) {
   auto a = std::make_shared<PrepareArgs>();
   CLI::App* cmd = app.add_subcommand(
@@ -68,5 +69,9 @@ void add_prepare_command(CLI::App& app) {
                 a->out_dir.c_str());
   });
 }
+
+}  // namespace
+
+TEXSAL_REGISTER_COMMAND(20, add_prepare_command);
 
 }  // namespace texsal::cli
