@@ -15,7 +15,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 option(TEXSAL_BUILD_TESTS "Build the GoogleTest suites (tests/)" ON)
 option(TEXSAL_BUILD_BENCH "Build the benchmarks (bench/)" ON)
 option(TEXSAL_BUILD_FUZZ "Build the libFuzzer targets (fuzz/, needs clang)" OFF)
-option(TEXSAL_WITH_TORCH "Build the LibTorch network module (src/texsal/nn)" OFF)
+option(TEXSAL_WITH_TORCH "Build the LibTorch network module (src/texsal/nn)" ON)
 option(TEXSAL_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 # The shared meshes and reference vectors sit beside the checkout (../shared/data); a clone
 # elsewhere falls back to the workplace's /work/shared/data.
@@ -46,13 +46,19 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+if(TEXSAL_WITH_TORCH)
+  # At the top level: its imported targets must be visible to the CLI, tests and benches too.
+  find_package(Torch REQUIRED)
+endif()
+set(TEXSAL_SKIP_MODULES "" CACHE STRING "Module folders not to build (a developer's partial build)")
 
 # Module graph (DESIGN.md): mesh <- texture <- raycast <- gaze / saliency / simplify <- nn <- cli.
 # Every module folder with a CMakeLists.txt is built (nn only with TEXSAL_WITH_TORCH).
 set(TEXSAL_MODULES mesh texture raycast gaze saliency simplify render)
 set(TEXSAL_BUILT_MODULES)
 foreach(module ${TEXSAL_MODULES})
-  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/texsal/${module}/CMakeLists.txt")
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/texsal/${module}/CMakeLists.txt" AND
+     NOT module IN_LIST TEXSAL_SKIP_MODULES)
     add_subdirectory(src/texsal/${module})
     list(APPEND TEXSAL_BUILT_MODULES ${module})
   endif()

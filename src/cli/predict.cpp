@@ -1,0 +1,169 @@
+// texsal predict MESH... [--weights W.pt] [-o OUT] [--export OUT.glb] [--device cpu|cuda]
+// Per-face saliency of one or more meshes, one CSV per mesh (DESIGN.md's per-face format).
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "cli/commands.h"
+#include "cli/progress.h"
+#include "texsal/mesh/atomic_file.h"
+#include "texsal/mesh/error.h"
+#include "texsal/mesh/mesh_io.h"
+#include "texsal/mesh/topology.h"
+#include "texsal/saliency/face_values.h"
+#include "texsal/texture/heatmap.h"
+#include "texsal/texture/network_inputs.h"
+#ifdef TEXSAL_WITH_TORCH
+#include "texsal/nn/predictor.h"
+#endif
+
+namespace texsal::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct PredictArgs {
+  std::vector<std::string> meshes;
+  std::string list_file;
+  std::string weights;
+  std::string output;
+  std::string export_path;
+  std::string device = "cpu";
+  int threads = 0;
+  bool reference_graph = false;
+  bool allow_degenerate = false;
+};
+
+std::vector<std::string> read_list(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw IOError(path + ": cannot open the mesh list");
+  std::vector<std::string> out;
+  std::string line;
+  const fs::path base = fs::path(path).parent_path();
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const size_t a = line.find_first_not_of(" \t");
+    if (a == std::string::npos || line[a] == '#') continue;
+    line = line.substr(a, line.find_last_not_of(" \t") - a + 1);
+    const fs::path p(line);
+    out.push_back(p.is_absolute() || fs::exists(p) ? p.string() : (base / p).string());
+  }
+  if (out.empty()) throw InvalidInputError(path + ": the mesh list is empty");
+  return out;
+}
+
+// Output path for mesh i: -o is a file for one mesh, a folder for several.
+std::string output_for(const std::string& option, const std::string& mesh, bool several,
+                       const std::string& suffix) {
+  const std::string stem = fs::path(mesh).stem().string();
+  if (option.empty()) return stem + suffix;
+  if (several) return (fs::path(option) / (stem + suffix)).string();
+  return option;
+}
+
+void run_predict(const PredictArgs& a) {
+  std::vector<std::string> meshes = a.meshes;
+  if (!a.list_file.empty()) {
+    const std::vector<std::string> listed = read_list(a.list_file);
+    meshes.insert(meshes.end(), listed.begin(), listed.end());
+  }
+  if (meshes.empty()) throw InvalidInputError("predict: give a mesh file or --list FILE");
+  if (a.weights.empty()) {
+    throw InvalidInputError(
+        "predict: --weights W.pt is required (a checkpoint of the published network, e.g. "
+        "../shared/data/reference/spot/weights.pt); a training-free default is not available yet");
+  }
+#ifndef TEXSAL_WITH_TORCH
+  throw Error("predict: this texsal was built without LibTorch (-DTEXSAL_WITH_TORCH=OFF)");
+#else
+  const bool several = meshes.size() > 1;
+  if (several) {
+    if (!a.output.empty()) ensure_directory(a.output);
+    if (!a.export_path.empty()) ensure_directory(a.export_path);
+  }
+  nn::PredictorOptions popt;
+  popt.device = a.device;
+  popt.threads = a.threads;
+  popt.fast = !a.reference_graph;
+  nn::SaliencyPredictor predictor(a.weights, popt);
+  NetworkInputOptions iopt = predictor.input_options();
+  iopt.reject_degenerate = !a.allow_degenerate;
+  Progress progress("predict", static_cast<int64_t>(meshes.size()), several);
+  for (const std::string& path : meshes) {
+    const TexturedMesh mesh = load_mesh(path);
+    if (!mesh.has_uvs()) {
+      throw InvalidInputError(path +
+                              ": has no texture coordinates; the published network needs a "
+                              "textured mesh (UVs and a base-colour texture)");
+    }
+    const Topology topo = build_topology(mesh);
+    const NetworkInputs in = prepare_network_inputs(mesh, topo, iopt);
+    if (in.texture_material == kNone) {
+      throw InvalidInputError(path +
+                              ": has no base-colour texture; the published network needs one");
+    }
+    if (!topo.is_closed_manifold()) {
+      progress.warn(path + " is not a closed 2-manifold (" +
+                    std::to_string(topo.num_boundary_edges) + " boundary, " +
+                    std::to_string(topo.num_nonmanifold_edges) +
+                    " non-manifold edges): the published network assumes one; missing neighbours "
+                    "are the face itself and rings stop at the edge (topology.h)");
+    }
+    int textured = 0;
+    for (const Material& m : mesh.materials) textured += m.base_color_image != kNone;
+    if (textured > 1) {
+      progress.warn(path + " has " + std::to_string(textured) +
+                    " textures; the network reads one, so '" +
+                    mesh.materials[in.texture_material].name + "''s is used for every face");
+    }
+    const std::vector<float> values = predictor.predict(in);
+    const std::string csv = output_for(a.output, path, several, "_saliency.csv");
+    ensure_parent_directory(csv);
+    write_face_values(csv, values);
+    if (!a.export_path.empty()) {
+      const std::string glb = output_for(a.export_path, path, several, "_saliency.glb");
+      ensure_parent_directory(glb);
+      HeatmapOptions hopt;
+      hopt.range = RangeMode::kFixed;
+      hopt.lo = 0.f;
+      hopt.hi = 1.f;
+      save_mesh(make_heatmap_mesh(mesh, values, hopt), glb);
+    }
+    const auto& t = predictor.last_timings();
+    progress.step(fs::path(path).filename().string() + ": " + std::to_string(mesh.num_faces()) +
+                  " faces, network " + format_seconds(t.total) + " -> " + csv);
+  }
+  progress.finish();
+#endif
+}
+
+void add_predict_command(CLI::App& app) {
+  auto a = std::make_shared<PredictArgs>();
+  CLI::App* cmd =
+      app.add_subcommand("predict", "Per-face saliency of textured meshes (CSV, heat map)");
+  cmd->add_option("meshes", a->meshes, "Mesh files (.obj, .gltf, .glb)");
+  cmd->add_option("--list", a->list_file, "A text file with one mesh path per line");
+  cmd->add_option("--weights", a->weights,
+                  "Network checkpoint (published torch.save format or texsal's)");
+  cmd->add_option("-o,--output", a->output,
+                  "Output CSV (one mesh) or folder (several); default <stem>_saliency.csv here");
+  cmd->add_option("--export", a->export_path,
+                  "Also write a heat-map GLB (file, or folder for several)");
+  cmd->add_option("--device", a->device, "cpu, cuda or cuda:N")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "Threads for the network (0 = all cores)")
+      ->check(CLI::Range(0, 1024));
+  cmd->add_flag("--reference-graph", a->reference_graph,
+                "Run the network's module graph as published instead of the folded fast path");
+  cmd->add_flag("--allow-degenerate", a->allow_degenerate,
+                "Accept zero-area faces (zero normals, as the published code)");
+  cmd->callback([a]() { run_predict(*a); });
+}
+
+}  // namespace
+
+TEXSAL_REGISTER_COMMAND(40, add_predict_command);
+
+}  // namespace texsal::cli

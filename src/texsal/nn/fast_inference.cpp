@@ -1,0 +1,272 @@
+#include "texsal/nn/fast_inference.h"
+
+#include <ATen/Parallel.h>
+
+#include <chrono>
+
+namespace texsal::nn {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double lap(Clock::time_point& t) {
+  const auto now = Clock::now();
+  const double s = std::chrono::duration<double>(now - t).count();
+  t = now;
+  return s;
+}
+
+// Folds BN (eval: running statistics) into the convolution before it.
+FoldedConv fold(const torch::nn::Module& conv_module, const torch::nn::Module* bn_module,
+                int64_t padding) {
+  torch::Tensor w, b;
+  if (const auto* c1 = conv_module.as<torch::nn::Conv1d>()) {
+    w = c1->weight.detach().clone();
+    b = c1->bias.detach().clone();
+  } else if (const auto* c2 = conv_module.as<torch::nn::Conv2d>()) {
+    w = c2->weight.detach().clone();
+    b = c2->bias.detach().clone();
+  }
+  if (bn_module) {
+    torch::Tensor mean, var, gamma, beta;
+    double eps = 1e-5;
+    if (const auto* bn1 = bn_module->as<torch::nn::BatchNorm1d>()) {
+      mean = bn1->running_mean;
+      var = bn1->running_var;
+      gamma = bn1->weight;
+      beta = bn1->bias;
+      eps = bn1->options.eps();
+    } else if (const auto* bn2 = bn_module->as<torch::nn::BatchNorm2d>()) {
+      mean = bn2->running_mean;
+      var = bn2->running_var;
+      gamma = bn2->weight;
+      beta = bn2->bias;
+      eps = bn2->options.eps();
+    }
+    // In double, then back to float: folding must not add rounding of its own.
+    const torch::Tensor scale = gamma.to(torch::kDouble) / (var.to(torch::kDouble) + eps).sqrt();
+    std::vector<int64_t> shape(w.dim(), 1);
+    shape[0] = -1;
+    w = (w.to(torch::kDouble) * scale.reshape(shape)).to(torch::kFloat32);
+    b = ((b.to(torch::kDouble) - mean.to(torch::kDouble)) * scale + beta.to(torch::kDouble))
+            .to(torch::kFloat32);
+  }
+  return {w.contiguous(), b.contiguous(), padding};
+}
+
+// Folds a Sequential of (conv, bn, relu)* blocks; `pads` gives each conv's padding.
+std::vector<FoldedConv> fold_sequential(const torch::nn::Sequential& seq,
+                                        std::vector<int64_t> pads) {
+  std::vector<FoldedConv> out;
+  const auto children = seq->children();
+  size_t k = 0;
+  for (size_t i = 0; i < children.size(); ++i) {
+    const auto& m = *children[i];
+    if (m.as<torch::nn::Conv1d>() || m.as<torch::nn::Conv2d>()) {
+      const torch::nn::Module* bn = nullptr;
+      if (i + 1 < children.size() && (children[i + 1]->as<torch::nn::BatchNorm1d>() ||
+                                      children[i + 1]->as<torch::nn::BatchNorm2d>())) {
+        bn = children[i + 1].get();
+      }
+      out.push_back(fold(m, bn, pads.at(k++)));
+    }
+  }
+  return out;
+}
+
+torch::Tensor conv1d_relu(const torch::Tensor& x, const FoldedConv& c, bool relu = true) {
+  torch::Tensor y = torch::conv1d(x, c.weight, c.bias, 1, c.padding);
+  return relu ? y.relu_() : y;
+}
+
+torch::Tensor conv2d_relu(const torch::Tensor& x, const FoldedConv& c) {
+  return torch::conv2d(x, c.weight, c.bias, 1, c.padding).relu_();
+}
+
+torch::Tensor mlp(torch::Tensor x, const std::vector<FoldedConv>& layers) {
+  for (const FoldedConv& c : layers) x = conv1d_relu(x, c);
+  return x;
+}
+
+}  // namespace
+
+FastNet::FastNet(const TexMeshSaliencyNet& net) {
+  torch::NoGradGuard no_grad;
+  spatial_ = fold_sequential(net->spatial_descriptor->spatial_mlp, {0, 0});
+  rotate_ = fold_sequential(net->FPR->rotate_mlp, {0, 0});
+  fpr_fusion_ = fold_sequential(net->FPR->fusion_mlp, {0, 0});
+  curve_fusion_ = fold_sequential(net->curve_fusion, {0, 0});
+  const CurveDescriptor* curves[3] = {&net->curve_descriptor_1, &net->curve_descriptor_2,
+                                      &net->curve_descriptor_3};
+  for (int k = 0; k < 3; ++k) {
+    const auto& cd = *curves[k];
+    curves_[k].directions =
+        torch::nn::functional::normalize(cd->directions.detach(),
+                                         torch::nn::functional::NormalizeFuncOptions().p(2).dim(0))
+            .contiguous();
+    const auto& bn = cd->bn;
+    const torch::Tensor scale = (bn->weight.to(torch::kDouble) /
+                                 (bn->running_var.to(torch::kDouble) + bn->options.eps()).sqrt());
+    curves_[k].scale = scale.to(torch::kFloat32);
+    curves_[k].shift = (bn->bias.to(torch::kDouble) - bn->running_mean.to(torch::kDouble) * scale)
+                           .to(torch::kFloat32);
+  }
+  texture_conv_ = fold_sequential(net->FaceTex_Descriptor->texture_conv, {3, 1, 0});
+  const std::vector<FoldedConv> tex = fold_sequential(net->FaceTex_Descriptor->tex_conv, {1, 1, 0});
+  tex_conv0_ = tex[0];
+  tex_conv3_ = tex[1];
+  tex_conv7_ = tex[2];
+  tex_ring_ = tex_conv3_.bias.relu();  // a 1x1 conv on zero padding gives its (folded) bias
+  for (int k = 0; k < 2; ++k) {
+    const MeshConvolution& mc = k == 0 ? net->mesh_conv1 : net->mesh_conv2;
+    mesh_conv_[k].combination = fold_sequential(mc->combination_mlp, {0})[0];
+    mesh_conv_[k].concat = fold_sequential(mc->concat_mlp, {0})[0];
+    mesh_conv_[k].aggregation = fold_sequential(mc->aggregation_mlp, {0})[0];
+  }
+  fusion_ = fold_sequential(net->fusion_mlp, {0})[0];
+  concat_ = fold_sequential(net->concat_mlp, {0})[0];
+  head_out_ = fold_sequential(net->conv_out, {2, 1, 1});
+}
+
+torch::Tensor FastNet::texture_features(const torch::Tensor& texture,
+                                        const torch::Tensor& uv_grid) {
+  // Latent code map at full resolution, channels-last so one sample reads 16 contiguous floats.
+  torch::Tensor latent = texture;
+  for (const FoldedConv& c : texture_conv_) latent = conv2d_relu(latent, c);
+  const torch::Tensor hwc = latent[0].permute({1, 2, 0}).contiguous();  // [H,W,16]
+  latent = torch::Tensor();
+  const int64_t h = hwc.size(0), w = hwc.size(1), f = uv_grid.size(1);
+  constexpr int kC = 16, kS = 8;  // only samples i, j < 8 reach the output (REFERENCE_MODEL 1.3E)
+  torch::Tensor patches = torch::empty({f, kC, kS, kS}, texture.options());
+  const float* lat = hwc.data_ptr<float>();
+  const float* grid = uv_grid.contiguous().data_ptr<float>();
+  float* out = patches.data_ptr<float>();
+  at::parallel_for(0, f, 256, [&](int64_t begin, int64_t end) {
+    float acc[kC];
+    for (int64_t face = begin; face < end; ++face) {
+      const float* g = grid + face * 81 * 3;
+      float* o = out + face * kC * kS * kS;
+      for (int i = 0; i < kS; ++i) {
+        for (int j = 0; j < kS; ++j) {
+          const float* cell = g + (i * 9 + j) * 3;
+          // grid_sample, bilinear, align_corners=True, zero padding: x -> width, y -> height.
+          const float ix = (cell[0] + 1.f) * 0.5f * static_cast<float>(w - 1);
+          const float iy = (cell[1] + 1.f) * 0.5f * static_cast<float>(h - 1);
+          const float fx = std::floor(ix), fy = std::floor(iy);
+          const int64_t x0 = static_cast<int64_t>(fx), y0 = static_cast<int64_t>(fy);
+          const float ax = ix - fx, ay = iy - fy;
+          for (int c = 0; c < kC; ++c) acc[c] = 0.f;
+          const float wts[4] = {(1 - ax) * (1 - ay), ax * (1 - ay), (1 - ax) * ay, ax * ay};
+          const int64_t xs[4] = {x0, x0 + 1, x0, x0 + 1}, ys[4] = {y0, y0, y0 + 1, y0 + 1};
+          for (int q = 0; q < 4; ++q) {
+            if (xs[q] < 0 || xs[q] >= w || ys[q] < 0 || ys[q] >= h) continue;
+            const float* px = lat + (ys[q] * w + xs[q]) * kC;
+            for (int c = 0; c < kC; ++c) acc[c] += wts[q] * px[c];
+          }
+          for (int c = 0; c < kC; ++c) o[(c * kS + i) * kS + j] = acc[c];
+        }
+      }
+    }
+  });
+  // conv3x3 (pad 1) on the 8x8 samples; its outputs 0..6 equal the 9x9 computation's.
+  torch::Tensor y = conv2d_relu(patches, tex_conv0_);
+  patches = torch::Tensor();
+  using torch::indexing::Slice;
+  y = y.index({Slice(), Slice(), Slice(0, 7), Slice(0, 7)});
+  // conv1x1 32->32 on the 7x7 cells that reach the pools.
+  y = conv2d_relu(y.contiguous(), FoldedConv{tex_conv3_.weight, tex_conv3_.bias, 0});  // [F,32,7,7]
+  // AvgPool(3, stride 3, pad 1, count_include_pad) over the 11x11 map whose outer ring is the
+  // constant tex_ring_, restricted to the 3x3 windows the MaxPool(3) reads:
+  // window 0 covers [pad, ring, y0], window 1 rows y1..y3, window 2 rows y4..y6.
+  const torch::Tensor ring = tex_ring_.reshape({1, 32, 1, 1});
+  const torch::Tensor rows0 = y.index({Slice(), Slice(), Slice(0, 1)});  // [F,32,1,7]
+  const torch::Tensor rows12 =
+      y.index({Slice(), Slice(), Slice(1, 7)}).reshape({f, 32, 2, 3, 7}).sum(3);
+  const torch::Tensor r = torch::cat({rows0, rows12}, 2);  // [F,32,3,7]
+  const torch::Tensor cols0 = r.index({Slice(), Slice(), Slice(), Slice(0, 1)});
+  const torch::Tensor cols12 =
+      r.index({Slice(), Slice(), Slice(), Slice(1, 7)}).reshape({f, 32, 3, 2, 3}).sum(4);
+  torch::Tensor pooled = torch::cat({cols0, cols12}, 3);  // [F,32,3,3]
+  // Ring cells: window row 0 has 3 ring cells in each of its columns' windows, likewise column 0;
+  // window (0,0) has 3 ring cells in all (the corner counted once).
+  torch::Tensor ring_count = torch::zeros({1, 1, 3, 3}, y.options());
+  ring_count.index_put_({0, 0, 0, Slice()}, 3.f);
+  ring_count.index_put_({0, 0, Slice(), 0}, 3.f);
+  pooled = (pooled + ring * ring_count) / 9.f;
+  torch::Tensor z = conv2d_relu(pooled, tex_conv7_);  // [F,64,3,3]
+  z = std::get<0>(z.reshape({f, 64, 9}).max(2));      // [F,64]
+  return z.t().unsqueeze(0).contiguous();             // [1,64,F]
+}
+
+torch::Tensor FastNet::forward(const NetInputs& in, PredictTimings* t) {
+  auto clock = Clock::now();
+  PredictTimings local;
+  PredictTimings& tm = t ? *t : local;
+  const int64_t f = in.centers.size(2);
+  using torch::indexing::Slice;
+
+  const torch::Tensor x = texture_features(in.texture, in.uv_grid);
+  tm.texture_patches = lap(clock);
+
+  // Geometry streams.
+  const torch::Tensor s0 = mlp(in.centers, spatial_);
+  const torch::Tensor& c = in.corners;
+  const torch::Tensor p = torch::cat(
+      {c.index({Slice(), Slice(0, 6)}), c.index({Slice(), Slice(3, 9)}),
+       torch::cat({c.index({Slice(), Slice(6, 9)}), c.index({Slice(), Slice(0, 3)})}, 1)},
+      2);  // the three corner pairs side by side: [1,6,3F]
+  const torch::Tensor r = mlp(p, rotate_);
+  const torch::Tensor fea =
+      (r.index({Slice(), Slice(), Slice(0, f)}) + r.index({Slice(), Slice(), Slice(f, 2 * f)}) +
+       r.index({Slice(), Slice(), Slice(2 * f, 3 * f)})) /
+      3;
+  const torch::Tensor g0 = mlp(fea, fpr_fusion_);
+  const torch::Tensor n = in.normals.permute({0, 2, 1});  // [1,F,3]
+  const torch::Tensor nn_self = torch::nn::functional::normalize(
+      n, torch::nn::functional::NormalizeFuncOptions().p(2).dim(-1));
+  std::vector<torch::Tensor> parts = {g0};
+  const torch::Tensor* rings[3] = {&in.ring_1, &in.ring_2, &in.ring_3};
+  for (int k = 0; k < 3; ++k) {
+    const int64_t kk = rings[k]->size(2);
+    const torch::Tensor idx = rings[k]->reshape({1, f * kk, 1}).expand({1, f * kk, 3});
+    torch::Tensor nn = nn_self.gather(1, idx).reshape({1, f, kk, 3});
+    nn = torch::cat({nn, nn_self.unsqueeze(2)}, 2);
+    const torch::Tensor s =
+        std::get<0>(torch::matmul(nn, curves_[k].directions).max(2));  // [1,F,M]
+    parts.push_back((s * curves_[k].scale + curves_[k].shift).relu_().permute({0, 2, 1}));
+  }
+  const torch::Tensor t0 = mlp(torch::cat(parts, 1), curve_fusion_);
+  tm.geometry = lap(clock);
+
+  // Aggregation blocks.
+  torch::Tensor s = s0, st = t0, t2;
+  torch::Tensor s1;
+  for (int k = 0; k < 2; ++k) {
+    const MeshConv& mc = mesh_conv_[k];
+    const torch::Tensor s_out = conv1d_relu(torch::cat({s, st, x}, 1), mc.combination);
+    const int64_t ch = st.size(1);
+    const torch::Tensor idx = in.neighbors.reshape({1, 1, f * 3}).expand({1, ch, f * 3});
+    const torch::Tensor nb = st.gather(2, idx).reshape({1, ch, f, 3});
+    const torch::Tensor n0 = nb.select(3, 0), n1 = nb.select(3, 1), n2 = nb.select(3, 2);
+    const torch::Tensor sum = n0 + n1 + n2;
+    const torch::Tensor d10 = (n1 - n0).abs();
+    const torch::Tensor dif = (n2 - n1).abs() + d10 + d10;  // |n2-n1| + |n1-n0| + |n0-n1|
+    const torch::Tensor div = (n0 - st).abs() + (n1 - st).abs() + (n2 - st).abs();
+    const torch::Tensor agg = conv1d_relu(torch::cat({st, sum, dif, div}, 1), mc.concat);
+    st = conv1d_relu(agg, mc.aggregation);
+    s = s_out;
+    if (k == 0) s1 = s;
+  }
+  tm.mesh_conv = lap(clock);
+
+  const torch::Tensor s3 = conv1d_relu(torch::cat({s, st}, 1), fusion_);
+  torch::Tensor h = conv1d_relu(torch::cat({s1, s, s3}, 1), concat_);
+  h = conv1d_relu(h, head_out_[0]);
+  h = conv1d_relu(h, head_out_[1]);
+  h = conv1d_relu(h, head_out_[2], /*relu=*/false);
+  const torch::Tensor out = torch::sigmoid(h.squeeze(1));
+  tm.head = lap(clock);
+  return out;
+}
+
+}  // namespace texsal::nn

@@ -1,0 +1,46 @@
+// Eval-mode inference for the published network, faster than running its module graph:
+// BatchNorm folded into the preceding convolutions, the texture patches sampled by a dedicated
+// bilinear kernel (no 5-D grid_sample) on only the 8x8 samples that reach the output, the 1x1
+// conv's padding ring and the pools of tex_conv evaluated in closed form, and fewer temporaries.
+// Outputs equal the module graph's within float rounding (tests/nn check 1e-4).
+//
+// Includes <torch/torch.h>: only src/texsal/nn may include this header.
+#pragma once
+
+#include <torch/torch.h>
+
+#include "texsal/nn/network.h"
+#include "texsal/nn/predictor.h"
+
+namespace texsal::nn {
+
+/// A convolution with BatchNorm folded in: y = conv(x, w, b) (then ReLU where the layer had one).
+struct FoldedConv {
+  torch::Tensor weight, bias;
+  int64_t padding = 0;
+};
+
+class FastNet {
+ public:
+  /// Copies and folds the weights of an eval-mode network (the network may be freed afterwards).
+  explicit FastNet(const TexMeshSaliencyNet& net);
+  /// [B=1] inputs -> [1,F] saliency. Fills per-stage times if `timings` is given.
+  torch::Tensor forward(const NetInputs& in, PredictTimings* timings = nullptr);
+
+  /// The texture feature x [1,64,F] alone (tests compare it with the module graph's).
+  torch::Tensor texture_features(const torch::Tensor& texture, const torch::Tensor& uv_grid);
+
+ private:
+  std::vector<FoldedConv> spatial_, rotate_, fpr_fusion_, curve_fusion_, texture_conv_, head_out_;
+  FoldedConv tex_conv0_, tex_conv3_, tex_conv7_, fusion_, concat_;
+  torch::Tensor tex_ring_;  ///< [32] relu(bn(bias)) of tex_conv.3: the 1x1 conv's padding ring
+  struct Curve {
+    torch::Tensor directions;  ///< [3,M] normalised
+    torch::Tensor scale, shift;
+  } curves_[3];
+  struct MeshConv {
+    FoldedConv combination, concat, aggregation;
+  } mesh_conv_[2];
+};
+
+}  // namespace texsal::nn

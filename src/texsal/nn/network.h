@@ -1,0 +1,120 @@
+// The published TexMeshSaliency network (kaviezhang/TexMeshSaliency a4db2b2, `MeshTextureNet`), as
+// LibTorch modules with the published state_dict's parameter names (without DataParallel's
+// `module.` prefix), so checkpoints move both ways. ../shared/REFERENCE_MODEL.md section 1 is the
+// specification; its oddities are reproduced on purpose: the duplicated |n1-n0| term in the
+// aggregation, padding=1 on the 1x1 texture conv, k=5/3/3 convolutions along the face axis in the
+// head, FPR's shared rotate_mlp called three times.
+//
+// Includes <torch/torch.h>: only src/texsal/nn may include this header.
+#pragma once
+
+#include <torch/torch.h>
+
+namespace texsal::nn {
+
+/// Inputs of one forward pass, channel-first as the published training script feeds them.
+struct NetInputs {
+  torch::Tensor centers;    ///< [B,3,F] f32
+  torch::Tensor normals;    ///< [B,3,F] f32
+  torch::Tensor corners;    ///< [B,9,F] f32
+  torch::Tensor neighbors;  ///< [B,F,3] i64, edge order v0v1, v1v2, v2v0
+  torch::Tensor ring_1;     ///< [B,F,3] i64
+  torch::Tensor ring_2;     ///< [B,F,6] i64
+  torch::Tensor ring_3;     ///< [B,F,12] i64
+  torch::Tensor texture;    ///< [B,3,H,W] f32, rows flipped (row 0 = v 0)
+  torch::Tensor uv_grid;    ///< [B,F,9,9,3] f32, grid_sample coordinates, z = 0
+
+  NetInputs to(const torch::Device& device) const;
+};
+
+struct TexMeshSaliencyNetOptions {
+  TORCH_ARG(int64_t, num_kernel) = 64;  ///< directional bases per CurveDescriptor
+};
+
+// ----------------------------------------------------------------------------------------------
+// A. Spatial descriptor: pointwise MLP 3 -> 64 -> 64 on face centres.
+class SpatialDescriptorImpl : public torch::nn::Module {
+ public:
+  SpatialDescriptorImpl();
+  torch::Tensor forward(const torch::Tensor& centers);  // [B,3,F] -> [B,64,F]
+  torch::nn::Sequential spatial_mlp{nullptr};
+};
+TORCH_MODULE(SpatialDescriptor);
+
+// B. FacePostionRelation (the published spelling is the parameter prefix "FPR").
+class FacePositionRelationImpl : public torch::nn::Module {
+ public:
+  FacePositionRelationImpl();
+  torch::Tensor forward(const torch::Tensor& corners);  // [B,9,F] -> [B,64,F]
+  torch::nn::Sequential rotate_mlp{nullptr};
+  torch::nn::Sequential fusion_mlp{nullptr};
+};
+TORCH_MODULE(FacePositionRelation);
+
+// C. CurveDescriptor: max cosine similarity of the ring's normals (and the face's own) with
+// learned unit directions.
+class CurveDescriptorImpl : public torch::nn::Module {
+ public:
+  explicit CurveDescriptorImpl(int64_t num_kernel);
+  torch::Tensor forward(const torch::Tensor& normals, const torch::Tensor& ring);  // -> [B,M,F]
+  torch::Tensor directions;                                                        ///< [3, M]
+  torch::nn::BatchNorm1d bn{nullptr};
+};
+TORCH_MODULE(CurveDescriptor);
+
+// E. FaceTex_Descriptor: the texture alignment module.
+class FaceTexDescriptorImpl : public torch::nn::Module {
+ public:
+  FaceTexDescriptorImpl();
+  /// [B,3,H,W] texture, [B,F,9,9,3] grid -> [B,64,F]
+  torch::Tensor forward(const torch::Tensor& texture, const torch::Tensor& uv_grid);
+  torch::nn::Sequential texture_conv{nullptr};
+  torch::nn::Sequential tex_conv{nullptr};
+};
+TORCH_MODULE(FaceTexDescriptor);
+
+// F. MeshConvolution, method 'Aggregation'.
+class MeshConvolutionImpl : public torch::nn::Module {
+ public:
+  MeshConvolutionImpl(int64_t spatial_in, int64_t structural_in, int64_t tex_in,
+                      int64_t spatial_out, int64_t structural_out);
+  /// Returns {spatial_out [B,S',F], structural_out [B,C',F]}.
+  std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& spatial,
+                                                  const torch::Tensor& structural,
+                                                  const torch::Tensor& neighbors,
+                                                  const torch::Tensor& tex);
+  torch::nn::Sequential combination_mlp{nullptr};
+  torch::nn::Sequential concat_mlp{nullptr};
+  torch::nn::Sequential aggregation_mlp{nullptr};
+};
+TORCH_MODULE(MeshConvolution);
+
+// The whole network.
+class TexMeshSaliencyNetImpl : public torch::nn::Module {
+ public:
+  explicit TexMeshSaliencyNetImpl(const TexMeshSaliencyNetOptions& options = {});
+  /// [B,F] saliency in (0,1).
+  torch::Tensor forward(const NetInputs& in);
+
+  /// The stages before the head, exposed for per-module timing and the fast inference path.
+  torch::Tensor structural_stream(const NetInputs& in);  ///< t0 [B,131,F]
+  torch::Tensor head(const torch::Tensor& s1, const torch::Tensor& s2, const torch::Tensor& t2);
+
+  TexMeshSaliencyNetOptions options;
+  SpatialDescriptor spatial_descriptor{nullptr};
+  FacePositionRelation FPR{nullptr};
+  CurveDescriptor curve_descriptor_1{nullptr}, curve_descriptor_2{nullptr},
+      curve_descriptor_3{nullptr};
+  torch::nn::Sequential curve_fusion{nullptr};
+  FaceTexDescriptor FaceTex_Descriptor{nullptr};
+  MeshConvolution mesh_conv1{nullptr}, mesh_conv2{nullptr};
+  torch::nn::Sequential fusion_mlp{nullptr}, concat_mlp{nullptr}, conv_out{nullptr};
+};
+TORCH_MODULE(TexMeshSaliencyNet);
+
+/// Published from-scratch initialisation: Xavier-uniform weights and zero bias on the Conv2d
+/// layers, PyTorch defaults elsewhere (LibTorch's are the same), directions ~ U(-1/sqrt(M),
+/// 1/sqrt(M)).
+void init_published(TexMeshSaliencyNet& net);
+
+}  // namespace texsal::nn
