@@ -51,7 +51,11 @@ FoldedConv fold(const torch::nn::Module& conv_module, const torch::nn::Module* b
     b = ((b.to(torch::kDouble) - mean.to(torch::kDouble)) * scale + beta.to(torch::kDouble))
             .to(torch::kFloat32);
   }
-  return {w.contiguous(), b.contiguous(), padding};
+  FoldedConv out{w.contiguous(), b.contiguous(), padding, {}};
+  if (w.dim() == 3 && w.size(2) > 1) {
+    out.taps = w.permute({2, 0, 1}).reshape({w.size(2) * w.size(0), w.size(1), 1}).contiguous();
+  }
+  return out;
 }
 
 // Folds a Sequential of (conv, bn, relu)* blocks; `pads` gives each conv's padding.
@@ -75,7 +79,24 @@ std::vector<FoldedConv> fold_sequential(const torch::nn::Sequential& seq,
 }
 
 torch::Tensor conv1d_relu(const torch::Tensor& x, const FoldedConv& c, bool relu = true) {
-  torch::Tensor y = torch::conv1d(x, c.weight, c.bias, 1, c.padding);
+  torch::Tensor y;
+  const int64_t k = c.weight.size(2);
+  if (k == 1) {
+    y = torch::conv1d(x, c.weight, c.bias, 1, c.padding);
+  } else {
+    // oneDNN runs k > 1 convolutions along a long axis at a third of its 1x1 speed, so: one 1x1
+    // convolution producing every tap's output (weight [k*O, C, 1], taps_ in FastNet), then a
+    // shifted sum of the k slices with zero padding at both ends.
+    const int64_t o = c.weight.size(0), f = x.size(2);
+    const torch::Tensor taps = torch::conv1d(x, c.taps, {});  // [1, k*O, F]
+    y = c.bias.reshape({1, o, 1}).expand({1, o, f}).contiguous();
+    for (int64_t t = 0; t < k; ++t) {
+      const int64_t d = t - c.padding;  // out[f] += tap_t[f + d]
+      const int64_t lo = std::max<int64_t>(0, -d), hi = std::min<int64_t>(f, f - d);
+      if (hi <= lo) continue;
+      y.narrow(2, lo, hi - lo).add_(taps.narrow(1, t * o, o).narrow(2, lo + d, hi - lo));
+    }
+  }
   return relu ? y.relu_() : y;
 }
 
@@ -128,11 +149,13 @@ FastNet::FastNet(const TexMeshSaliencyNet& net) {
   head_out_ = fold_sequential(net->conv_out, {2, 1, 1});
 }
 
-torch::Tensor FastNet::texture_features(const torch::Tensor& texture,
-                                        const torch::Tensor& uv_grid) {
+torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torch::Tensor& uv_grid,
+                                        PredictTimings* tm) {
+  auto clock = Clock::now();
   // Latent code map at full resolution, channels-last so one sample reads 16 contiguous floats.
   torch::Tensor latent = texture;
   for (const FoldedConv& c : texture_conv_) latent = conv2d_relu(latent, c);
+  if (tm) tm->texture_conv = lap(clock);
   const torch::Tensor hwc = latent[0].permute({1, 2, 0}).contiguous();  // [H,W,16]
   latent = torch::Tensor();
   const int64_t h = hwc.size(0), w = hwc.size(1), f = uv_grid.size(1);
@@ -168,13 +191,15 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture,
       }
     }
   });
+  if (tm) tm->texture_patches = lap(clock);
   // conv3x3 (pad 1) on the 8x8 samples; its outputs 0..6 equal the 9x9 computation's.
   torch::Tensor y = conv2d_relu(patches, tex_conv0_);
   patches = torch::Tensor();
   using torch::indexing::Slice;
   y = y.index({Slice(), Slice(), Slice(0, 7), Slice(0, 7)});
   // conv1x1 32->32 on the 7x7 cells that reach the pools.
-  y = conv2d_relu(y.contiguous(), FoldedConv{tex_conv3_.weight, tex_conv3_.bias, 0});  // [F,32,7,7]
+  y = conv2d_relu(y.contiguous(),
+                  FoldedConv{tex_conv3_.weight, tex_conv3_.bias, 0, {}});  // [F,32,7,7]
   // AvgPool(3, stride 3, pad 1, count_include_pad) over the 11x11 map whose outer ring is the
   // constant tex_ring_, restricted to the 3x3 windows the MaxPool(3) reads:
   // window 0 covers [pad, ring, y0], window 1 rows y1..y3, window 2 rows y4..y6.
@@ -195,7 +220,8 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture,
   pooled = (pooled + ring * ring_count) / 9.f;
   torch::Tensor z = conv2d_relu(pooled, tex_conv7_);  // [F,64,3,3]
   z = std::get<0>(z.reshape({f, 64, 9}).max(2));      // [F,64]
-  return z.t().unsqueeze(0).contiguous();             // [1,64,F]
+  if (tm) tm->tex_conv = lap(clock);
+  return z.t().unsqueeze(0).contiguous();  // [1,64,F]
 }
 
 torch::Tensor FastNet::forward(const NetInputs& in, PredictTimings* t) {
@@ -205,8 +231,8 @@ torch::Tensor FastNet::forward(const NetInputs& in, PredictTimings* t) {
   const int64_t f = in.centers.size(2);
   using torch::indexing::Slice;
 
-  const torch::Tensor x = texture_features(in.texture, in.uv_grid);
-  tm.texture_patches = lap(clock);
+  const torch::Tensor x = texture_features(in.texture, in.uv_grid, &tm);
+  clock = Clock::now();
 
   // Geometry streams.
   const torch::Tensor s0 = mlp(in.centers, spatial_);

@@ -18,6 +18,7 @@ namespace texsal::nn {
 struct FoldedConv {
   torch::Tensor weight, bias;
   int64_t padding = 0;
+  torch::Tensor taps;  ///< k > 1: the weight as [k*O, C, 1] (tap-major), for the shifted-sum form
 };
 
 class FastNet {
@@ -28,7 +29,8 @@ class FastNet {
   torch::Tensor forward(const NetInputs& in, PredictTimings* timings = nullptr);
 
   /// The texture feature x [1,64,F] alone (tests compare it with the module graph's).
-  torch::Tensor texture_features(const torch::Tensor& texture, const torch::Tensor& uv_grid);
+  torch::Tensor texture_features(const torch::Tensor& texture, const torch::Tensor& uv_grid,
+                                 PredictTimings* timings = nullptr);
 
  private:
   std::vector<FoldedConv> spatial_, rotate_, fpr_fusion_, curve_fusion_, texture_conv_, head_out_;

@@ -32,8 +32,8 @@ struct CheckpointInfo {
 
 /// Per-module wall times of the last predict() call, in seconds (the benchmark prints them).
 struct PredictTimings {
-  double to_tensors = 0, texture_conv = 0, texture_patches = 0, geometry = 0, mesh_conv = 0,
-         head = 0, total = 0;
+  double to_tensors = 0, texture_conv = 0, texture_patches = 0, tex_conv = 0, geometry = 0,
+         mesh_conv = 0, head = 0, total = 0;
 };
 
 class SaliencyPredictor {

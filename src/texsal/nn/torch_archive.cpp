@@ -587,6 +587,10 @@ class Unpickler {
       }
       return t;
     }
+    if (name == "torch.jit._pickle.restore_type_tag") {  // torch::pickle_save's typed containers
+      if (args->kind != PyValue::kTuple || args->items.empty()) fail("malformed type tag");
+      return args->items[0];
+    }
     if (name == "torch._utils._rebuild_parameter") {
       if (args->kind != PyValue::kTuple || args->items.empty()) fail("malformed parameter");
       return args->items[0];

@@ -1,0 +1,95 @@
+// The published network's inference on a closed 32,868-face mesh with a 1024x1024 texture (the
+// published dataset's size): the forward pass alone with per-module times, and `texsal predict`
+// end to end from the mesh file to the CSV with its peak RSS. The weights are the conformance
+// checkpoint (random, in the published format); speed does not depend on their values.
+//
+//   build/bench/network_bench [runs=5] [threads=0 (all cores)]
+#include <sys/resource.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <thread>
+
+#include "bench_util.h"
+#include "texsal/mesh/mesh_io.h"
+#include "texsal/mesh/topology.h"
+#include "texsal/nn/predictor.h"
+#include "texsal/texture/network_inputs.h"
+
+using namespace texsal;
+
+int main(int argc, char** argv) {
+  const int runs = argc > 1 ? std::atoi(argv[1]) : 5;
+  const int threads = argc > 2 ? std::atoi(argv[2]) : 0;
+  const std::string weights = bench::shared_data() + "/reference/spot/weights.pt";
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / "texsal-bench-network").string();
+  std::filesystem::create_directories(dir);
+  const std::string mesh_path = dir + "/sphere32868.obj";
+  save_mesh(bench::lat_long_sphere(), mesh_path);
+  std::printf("network_bench: %u hardware threads, %d runs (median), threads=%d\n",
+              std::thread::hardware_concurrency(), runs, threads);
+
+  const TexturedMesh mesh = load_mesh(mesh_path);
+  const Topology topo = build_topology(mesh);
+  const NetworkInputs in = prepare_network_inputs(mesh, topo);
+  for (bool fast : {true, false}) {
+    nn::PredictorOptions opt;
+    opt.threads = threads;
+    opt.fast = fast;
+    nn::SaliencyPredictor predictor(weights, opt);
+    const auto first_start = std::chrono::steady_clock::now();
+    predictor.predict(in);
+    const double first =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - first_start).count();
+    std::vector<nn::PredictTimings> t;
+    const double median = bench::median_seconds(runs, [&] {
+      predictor.predict(in);
+      t.push_back(predictor.last_timings());
+    });
+    auto med = [&](double nn::PredictTimings::*field) {
+      std::vector<double> v;
+      for (const auto& x : t) v.push_back(x.*field);
+      std::sort(v.begin(), v.end());
+      return v[v.size() / 2];
+    };
+    std::printf("%s forward, %lld faces: median %.3f s (first call %.3f s)\n",
+                fast ? "fast (folded)" : "module graph", static_cast<long long>(in.num_faces),
+                median, first);
+    if (fast) {
+      std::printf("  texture_conv (1024^2 latent map)  %.3f s\n",
+                  med(&nn::PredictTimings::texture_conv));
+      std::printf("  patch sampling (8x8 per face)     %.3f s\n",
+                  med(&nn::PredictTimings::texture_patches));
+      std::printf("  tex_conv on the patches           %.3f s\n",
+                  med(&nn::PredictTimings::tex_conv));
+      std::printf("  geometry streams                  %.3f s\n",
+                  med(&nn::PredictTimings::geometry));
+      std::printf("  mesh_conv1 + mesh_conv2           %.3f s\n",
+                  med(&nn::PredictTimings::mesh_conv));
+      std::printf("  head (fusion, concat, conv_out)   %.3f s\n", med(&nn::PredictTimings::head));
+    }
+  }
+
+  // End to end: the CLI on the file, as a user runs it; peak RSS of that process.
+  const std::string exe = TEXSAL_BINARY_PATH;
+  const std::string cmd = "'" + exe + "' predict '" + mesh_path + "' --weights '" + weights +
+                          "' -o '" + dir + "/out.csv' " +
+                          (threads > 0 ? "--threads " + std::to_string(threads) : std::string()) +
+                          " 2>/dev/null";
+  const double e2e = bench::median_seconds(runs, [&] {
+    if (std::system(cmd.c_str()) != 0) std::printf("  texsal predict failed\n");
+  });
+  struct rusage usage {};
+  getrusage(RUSAGE_CHILDREN, &usage);
+  std::printf(
+      "end to end (texsal predict: load, preprocess, forward, CSV): median %.3f s, peak RSS %.2f "
+      "GiB\n",
+      e2e, static_cast<double>(usage.ru_maxrss) / (1024.0 * 1024.0));
+  std::printf(
+      "published Python (torch 1.13, 2 threads): 23 s/forward glibc, 5.2 s with tcmalloc, "
+      "peak RSS 2.1-2.7 GiB\n");
+  return 0;
+}

@@ -1,0 +1,97 @@
+// texsal predict end to end: the conformance command, several meshes, bad input.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "support/test_helpers.h"
+#include "texsal/saliency/face_values.h"
+
+namespace texsal {
+namespace {
+
+const std::string kWeights = "/reference/spot/weights.pt";
+
+TEST(PredictCli, SpotEqualsExpectedSaliency) {
+  const std::string dir = test::temp_dir("predict");
+  const test::RunResult r =
+      test::run_texsal("predict '" + test::shared_mesh("keenan-crane/spot/spot_textured.obj") +
+                       "' --weights '" + test::shared_data() + kWeights + "' -o '" + dir +
+                       "/spot.csv' --export '" + dir + "/spot.glb'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<float> got = read_face_values(dir + "/spot.csv", 5856);
+  const std::vector<float> want =
+      read_face_values(test::shared_data() + "/reference/spot/expected_saliency.csv", 5856);
+  double err = 0;
+  for (size_t i = 0; i < got.size(); ++i) err = std::max(err, std::abs(double(got[i]) - want[i]));
+  std::printf("texsal predict spot: max abs %.3g vs expected_saliency.csv\n", err);
+  EXPECT_LE(err, 1e-3);
+  EXPECT_TRUE(test::file_exists(dir + "/spot.glb"));
+}
+
+TEST(PredictCli, SeveralMeshesFromAListIntoAFolder) {
+  const std::string dir = test::temp_dir("predict");
+  test::write_text(dir + "/list.txt",
+                   "# meshes\n" + test::shared_mesh("keenan-crane/spot/spot_textured.obj") + "\n" +
+                       test::shared_mesh("gltf-sample-assets/Duck/Duck.glb") + "\n");
+  const test::RunResult r =
+      test::run_texsal("predict --list '" + dir + "/list.txt' --weights '" + test::shared_data() +
+                       kWeights + "' -o '" + dir + "/out'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_face_values(dir + "/out/spot_textured_saliency.csv").size(), 5856u);
+  const std::vector<float> duck = read_face_values(dir + "/out/Duck_saliency.csv", 4212);
+  // Sigmoid outputs (random weights saturate some faces to 0.000000 in %.6f), not constant.
+  for (float v : duck) {
+    ASSERT_GE(v, 0.f);
+    ASSERT_LE(v, 1.f);
+  }
+  EXPECT_GT(
+      *std::max_element(duck.begin(), duck.end()) - *std::min_element(duck.begin(), duck.end()),
+      0.1f);
+  EXPECT_NE(r.err.find("2/2"), std::string::npos) << r.err;  // the progress bar
+}
+
+TEST(PredictCli, OpenMeshWarnsAboutThePaddingRule) {
+  const std::string dir = test::temp_dir("predict");
+  test::write_text(dir + "/quad.mtl", "newmtl m\nKd 1 1 1\nmap_Kd tex.png\n");
+  test::write_text(dir + "/tex.png",
+                   test::read_text(test::shared_mesh("keenan-crane/spot/spot_texture.png")));
+  test::write_text(dir + "/quad.obj",
+                   "mtllib quad.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\n"
+                   "vt 0 1\nusemtl m\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n");
+  const test::RunResult r =
+      test::run_texsal("predict '" + dir + "/quad.obj' --weights '" + test::shared_data() +
+                       kWeights + "' -o '" + dir + "/q.csv'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_face_values(dir + "/q.csv").size(), 2u);
+  EXPECT_NE(r.err.find("not a closed 2-manifold (4 boundary"), std::string::npos) << r.err;
+}
+
+void expect_one_line_error(const std::string& args, const std::string& needle) {
+  const test::RunResult r = test::run_texsal(args);
+  EXPECT_NE(r.exit_code, 0) << args;
+  EXPECT_LT(r.exit_code, 128) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+}
+
+TEST(PredictCli, BadInput) {
+  const std::string spot = test::shared_mesh("keenan-crane/spot/spot_textured.obj");
+  const std::string dir = test::temp_dir("predict");
+  expect_one_line_error("predict '" + spot + "'", "--weights");
+  const std::string half = dir + "/half.pt";
+  const std::string bytes = test::read_text(test::shared_data() + kWeights);
+  test::write_text(half, bytes.substr(0, bytes.size() / 3));
+  expect_one_line_error("predict '" + spot + "' --weights '" + half + "' -o '" + dir + "/x.csv'",
+                        "half.pt");
+  EXPECT_FALSE(test::file_exists(dir + "/x.csv"));
+  // No texture coordinates: the untextured original of spot.
+  expect_one_line_error("predict '" + test::shared_mesh("keenan-crane/spot/spot_triangulated.obj") +
+                            "' --weights '" + test::shared_data() + kWeights + "'",
+                        "texture");
+  expect_one_line_error(
+      "predict '" + spot + "' --weights '" + test::shared_data() + kWeights + "' --device cuda",
+      "cuda");
+}
+
+}  // namespace
+}  // namespace texsal
