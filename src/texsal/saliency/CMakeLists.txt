@@ -1,1 +1,2 @@
-texsal_add_module(saliency DEPS texsal::mesh texsal::texture)
+find_package(TBB REQUIRED)
+texsal_add_module(saliency DEPS texsal::mesh texsal::texture TBB::tbb)
