@@ -21,6 +21,11 @@ foreach(src ${bench_sources})
   texsal_warnings(${name})
 endforeach()
 
+# The network bench measures inference as the texsal binary runs it: with tcmalloc (DESIGN.md).
+if(TARGET network_bench AND TEXSAL_TCMALLOC)
+  target_link_libraries(network_bench PRIVATE "${TEXSAL_TCMALLOC}")
+endif()
+
 # Peers measured beside texsal (bench only, never a dependency of the library).
 find_package(meshoptimizer QUIET)
 if(TARGET simplify_bench AND TARGET meshoptimizer::meshoptimizer)

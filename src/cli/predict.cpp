@@ -1,5 +1,6 @@
 // texsal predict MESH... [--weights W.pt] [-o OUT] [--export OUT.glb] [--device cpu|cuda]
 // Per-face saliency of one or more meshes, one CSV per mesh (DESIGN.md's per-face format).
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +13,7 @@
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/mesh_io.h"
 #include "texsal/mesh/topology.h"
+#include "texsal/saliency/classical.h"
 #include "texsal/saliency/face_values.h"
 #include "texsal/texture/heatmap.h"
 #include "texsal/texture/network_inputs.h"
@@ -29,6 +31,7 @@ struct PredictArgs {
   std::vector<std::string> meshes;
   std::string list_file;
   std::string weights;
+  std::string method;
   std::string output;
   std::string export_path;
   std::string device = "cpu";
@@ -64,6 +67,23 @@ std::string output_for(const std::string& option, const std::string& mesh, bool 
   return option;
 }
 
+// The CSV, and the heat-map GLB when asked for.
+void write_outputs(const PredictArgs& a, const std::string& path, bool several,
+                   const TexturedMesh& mesh, const std::vector<float>& values) {
+  const std::string csv = output_for(a.output, path, several, "_saliency.csv");
+  ensure_parent_directory(csv);
+  write_face_values(csv, values);
+  if (!a.export_path.empty()) {
+    const std::string glb = output_for(a.export_path, path, several, "_saliency.glb");
+    ensure_parent_directory(glb);
+    HeatmapOptions hopt;
+    hopt.range = RangeMode::kFixed;
+    hopt.lo = 0.f;
+    hopt.hi = 1.f;
+    save_mesh(make_heatmap_mesh(mesh, values, hopt), glb);
+  }
+}
+
 void run_predict(const PredictArgs& a) {
   std::vector<std::string> meshes = a.meshes;
   if (!a.list_file.empty()) {
@@ -71,19 +91,42 @@ void run_predict(const PredictArgs& a) {
     meshes.insert(meshes.end(), listed.begin(), listed.end());
   }
   if (meshes.empty()) throw InvalidInputError("predict: give a mesh file or --list FILE");
-  if (a.weights.empty()) {
-    throw InvalidInputError(
-        "predict: --weights W.pt is required (a checkpoint of the published network, e.g. "
-        "../shared/data/reference/spot/weights.pt); a training-free default is not available yet");
-  }
-#ifndef TEXSAL_WITH_TORCH
-  throw Error("predict: this texsal was built without LibTorch (-DTEXSAL_WITH_TORCH=OFF)");
-#else
+  const std::string method =
+      a.method.empty() ? (a.weights.empty() ? "classical" : "network") : a.method;
   const bool several = meshes.size() > 1;
   if (several) {
     if (!a.output.empty()) ensure_directory(a.output);
     if (!a.export_path.empty()) ensure_directory(a.export_path);
   }
+  if (method != "network") {
+    if (!a.weights.empty()) {
+      throw InvalidInputError("predict: --weights is for --method network, not '" + method + "'");
+    }
+    const SaliencyMethod m = parse_saliency_method(method);
+    Progress progress("predict", static_cast<int64_t>(meshes.size()), several);
+    for (const std::string& path : meshes) {
+      const auto start = std::chrono::steady_clock::now();
+      const TexturedMesh mesh = load_mesh(path);
+      const SaliencyPrediction p = predict_classical(mesh, m);
+      for (const std::string& w : p.warnings) progress.warn(path + ": " + w);
+      write_outputs(a, path, several, mesh, p.values);
+      const double secs =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      progress.step(fs::path(path).filename().string() + ": " + std::to_string(mesh.num_faces()) +
+                    " faces, " + saliency_method_name(p.method_used) + " " + format_seconds(secs) +
+                    " -> " + output_for(a.output, path, several, "_saliency.csv"));
+    }
+    progress.finish();
+    return;
+  }
+  if (a.weights.empty()) {
+    throw InvalidInputError(
+        "predict: --method network needs --weights W.pt (a checkpoint of the published network, "
+        "e.g. ../shared/data/reference/spot/weights.pt); without weights use --method classical");
+  }
+#ifndef TEXSAL_WITH_TORCH
+  throw Error("predict: this texsal was built without LibTorch (-DTEXSAL_WITH_TORCH=OFF)");
+#else
   nn::PredictorOptions popt;
   popt.device = a.device;
   popt.threads = a.threads;
@@ -121,17 +164,7 @@ void run_predict(const PredictArgs& a) {
     }
     const std::vector<float> values = predictor.predict(in);
     const std::string csv = output_for(a.output, path, several, "_saliency.csv");
-    ensure_parent_directory(csv);
-    write_face_values(csv, values);
-    if (!a.export_path.empty()) {
-      const std::string glb = output_for(a.export_path, path, several, "_saliency.glb");
-      ensure_parent_directory(glb);
-      HeatmapOptions hopt;
-      hopt.range = RangeMode::kFixed;
-      hopt.lo = 0.f;
-      hopt.hi = 1.f;
-      save_mesh(make_heatmap_mesh(mesh, values, hopt), glb);
-    }
+    write_outputs(a, path, several, mesh, values);
     const auto& t = predictor.last_timings();
     progress.step(fs::path(path).filename().string() + ": " + std::to_string(mesh.num_faces()) +
                   " faces, network " + format_seconds(t.total) + " -> " + csv);
@@ -146,6 +179,9 @@ void add_predict_command(CLI::App& app) {
       app.add_subcommand("predict", "Per-face saliency of textured meshes (CSV, heat map)");
   cmd->add_option("meshes", a->meshes, "Mesh files (.obj, .gltf, .glb)");
   cmd->add_option("--list", a->list_file, "A text file with one mesh path per line");
+  cmd->add_option("--method", a->method,
+                  "classical (the default without --weights: curvature + surface colour "
+                  "contrast), geometry, texture, or network (the default with --weights)");
   cmd->add_option("--weights", a->weights,
                   "Network checkpoint (published torch.save format or texsal's)");
   cmd->add_option("-o,--output", a->output,

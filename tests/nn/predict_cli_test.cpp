@@ -77,7 +77,7 @@ void expect_one_line_error(const std::string& args, const std::string& needle) {
 TEST(PredictCli, BadInput) {
   const std::string spot = test::shared_mesh("keenan-crane/spot/spot_textured.obj");
   const std::string dir = test::temp_dir("predict");
-  expect_one_line_error("predict '" + spot + "'", "--weights");
+  expect_one_line_error("predict '" + spot + "' --method network", "--weights");
   const std::string half = dir + "/half.pt";
   const std::string bytes = test::read_text(test::shared_data() + kWeights);
   test::write_text(half, bytes.substr(0, bytes.size() / 3));

@@ -160,67 +160,76 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
   latent = torch::Tensor();
   const int64_t h = hwc.size(0), w = hwc.size(1), f = uv_grid.size(1);
   constexpr int kC = 16, kS = 8;  // only samples i, j < 8 reach the output (REFERENCE_MODEL 1.3E)
-  torch::Tensor patches = torch::empty({f, kC, kS, kS}, texture.options());
   const float* lat = hwc.data_ptr<float>();
-  const float* grid = uv_grid.contiguous().data_ptr<float>();
-  float* out = patches.data_ptr<float>();
-  at::parallel_for(0, f, 256, [&](int64_t begin, int64_t end) {
-    float acc[kC];
-    for (int64_t face = begin; face < end; ++face) {
-      const float* g = grid + face * 81 * 3;
-      float* o = out + face * kC * kS * kS;
-      for (int i = 0; i < kS; ++i) {
-        for (int j = 0; j < kS; ++j) {
-          const float* cell = g + (i * 9 + j) * 3;
-          // grid_sample, bilinear, align_corners=True, zero padding: x -> width, y -> height.
-          const float ix = (cell[0] + 1.f) * 0.5f * static_cast<float>(w - 1);
-          const float iy = (cell[1] + 1.f) * 0.5f * static_cast<float>(h - 1);
-          const float fx = std::floor(ix), fy = std::floor(iy);
-          const int64_t x0 = static_cast<int64_t>(fx), y0 = static_cast<int64_t>(fy);
-          const float ax = ix - fx, ay = iy - fy;
-          for (int c = 0; c < kC; ++c) acc[c] = 0.f;
-          const float wts[4] = {(1 - ax) * (1 - ay), ax * (1 - ay), (1 - ax) * ay, ax * ay};
-          const int64_t xs[4] = {x0, x0 + 1, x0, x0 + 1}, ys[4] = {y0, y0, y0 + 1, y0 + 1};
-          for (int q = 0; q < 4; ++q) {
-            if (xs[q] < 0 || xs[q] >= w || ys[q] < 0 || ys[q] >= h) continue;
-            const float* px = lat + (ys[q] * w + xs[q]) * kC;
-            for (int c = 0; c < kC; ++c) acc[c] += wts[q] * px[c];
-          }
-          for (int c = 0; c < kC; ++c) o[(c * kS + i) * kS + j] = acc[c];
-        }
-      }
-    }
-  });
-  if (tm) tm->texture_patches = lap(clock);
-  // conv3x3 (pad 1) on the 8x8 samples; its outputs 0..6 equal the 9x9 computation's.
-  torch::Tensor y = conv2d_relu(patches, tex_conv0_);
-  patches = torch::Tensor();
+  const torch::Tensor grid_c = uv_grid.contiguous();
+  const float* grid = grid_c.data_ptr<float>();
+  torch::Tensor result = torch::empty({f, 64}, texture.options());
   using torch::indexing::Slice;
-  y = y.index({Slice(), Slice(), Slice(0, 7), Slice(0, 7)});
-  // conv1x1 32->32 on the 7x7 cells that reach the pools.
-  y = conv2d_relu(y.contiguous(),
-                  FoldedConv{tex_conv3_.weight, tex_conv3_.bias, 0, {}});  // [F,32,7,7]
-  // AvgPool(3, stride 3, pad 1, count_include_pad) over the 11x11 map whose outer ring is the
-  // constant tex_ring_, restricted to the 3x3 windows the MaxPool(3) reads:
-  // window 0 covers [pad, ring, y0], window 1 rows y1..y3, window 2 rows y4..y6.
   const torch::Tensor ring = tex_ring_.reshape({1, 32, 1, 1});
-  const torch::Tensor rows0 = y.index({Slice(), Slice(), Slice(0, 1)});  // [F,32,1,7]
-  const torch::Tensor rows12 =
-      y.index({Slice(), Slice(), Slice(1, 7)}).reshape({f, 32, 2, 3, 7}).sum(3);
-  const torch::Tensor r = torch::cat({rows0, rows12}, 2);  // [F,32,3,7]
-  const torch::Tensor cols0 = r.index({Slice(), Slice(), Slice(), Slice(0, 1)});
-  const torch::Tensor cols12 =
-      r.index({Slice(), Slice(), Slice(), Slice(1, 7)}).reshape({f, 32, 3, 2, 3}).sum(4);
-  torch::Tensor pooled = torch::cat({cols0, cols12}, 3);  // [F,32,3,3]
-  // Ring cells: window row 0 has 3 ring cells in each of its columns' windows, likewise column 0;
-  // window (0,0) has 3 ring cells in all (the corner counted once).
-  torch::Tensor ring_count = torch::zeros({1, 1, 3, 3}, y.options());
+  // Ring cells of the pooled 3x3 windows: window row 0 and column 0 each hold 3 ring cells.
+  torch::Tensor ring_count = torch::zeros({1, 1, 3, 3}, texture.options());
   ring_count.index_put_({0, 0, 0, Slice()}, 3.f);
   ring_count.index_put_({0, 0, Slice(), 0}, 3.f);
-  pooled = (pooled + ring * ring_count) / 9.f;
-  torch::Tensor z = conv2d_relu(pooled, tex_conv7_);  // [F,64,3,3]
-  z = std::get<0>(z.reshape({f, 64, 9}).max(2));      // [F,64]
-  if (tm) tm->tex_conv = lap(clock);
+  const torch::Tensor ring_term = ring * ring_count;
+  const FoldedConv conv3_nopad{tex_conv3_.weight, tex_conv3_.bias, 0, {}};
+  double sampling = 0;
+  // Faces in chunks: the per-chunk temporaries stay small (cache, peak memory).
+  constexpr int64_t kChunk = 2048;
+  for (int64_t c0 = 0; c0 < f; c0 += kChunk) {
+    const int64_t n = std::min(kChunk, f - c0);
+    const auto sample_start = Clock::now();
+    torch::Tensor patches = torch::empty({n, kC, kS, kS}, texture.options());
+    float* out = patches.data_ptr<float>();
+    at::parallel_for(0, n, 64, [&](int64_t begin, int64_t end) {
+      float acc[kC];
+      for (int64_t k = begin; k < end; ++k) {
+        const float* g = grid + (c0 + k) * 81 * 3;
+        float* o = out + k * kC * kS * kS;
+        for (int i = 0; i < kS; ++i) {
+          for (int j = 0; j < kS; ++j) {
+            const float* cell = g + (i * 9 + j) * 3;
+            // grid_sample, bilinear, align_corners=True, zero padding: x -> width, y -> height.
+            const float ix = (cell[0] + 1.f) * 0.5f * static_cast<float>(w - 1);
+            const float iy = (cell[1] + 1.f) * 0.5f * static_cast<float>(h - 1);
+            const float fx = std::floor(ix), fy = std::floor(iy);
+            const int64_t x0 = static_cast<int64_t>(fx), y0 = static_cast<int64_t>(fy);
+            const float ax = ix - fx, ay = iy - fy;
+            for (int c = 0; c < kC; ++c) acc[c] = 0.f;
+            const float wts[4] = {(1 - ax) * (1 - ay), ax * (1 - ay), (1 - ax) * ay, ax * ay};
+            const int64_t xs[4] = {x0, x0 + 1, x0, x0 + 1}, ys[4] = {y0, y0, y0 + 1, y0 + 1};
+            for (int q = 0; q < 4; ++q) {
+              if (xs[q] < 0 || xs[q] >= w || ys[q] < 0 || ys[q] >= h) continue;
+              const float* px = lat + (ys[q] * w + xs[q]) * kC;
+              for (int c = 0; c < kC; ++c) acc[c] += wts[q] * px[c];
+            }
+            for (int c = 0; c < kC; ++c) o[(c * kS + i) * kS + j] = acc[c];
+          }
+        }
+      }
+    });
+    sampling += std::chrono::duration<double>(Clock::now() - sample_start).count();
+    // conv3x3 (pad 1) on the 8x8 samples; its outputs 0..6 equal the 9x9 computation's.
+    torch::Tensor y = conv2d_relu(patches, tex_conv0_);
+    y = y.index({Slice(), Slice(), Slice(0, 7), Slice(0, 7)}).contiguous();
+    // conv1x1 32->32 on the 7x7 cells that reach the pools (its padding ring is tex_ring_).
+    y = conv2d_relu(y, conv3_nopad);  // [n,32,7,7]
+    // AvgPool(3, stride 3, pad 1, count_include_pad) over the 11x11 map whose outer ring is the
+    // constant tex_ring_, restricted to the 3x3 windows the MaxPool(3) reads:
+    // window 0 covers [pad, ring, y0], window 1 rows y1..y3, window 2 rows y4..y6.
+    const torch::Tensor rows0 = y.index({Slice(), Slice(), Slice(0, 1)});  // [n,32,1,7]
+    const torch::Tensor rows12 =
+        y.index({Slice(), Slice(), Slice(1, 7)}).reshape({n, 32, 2, 3, 7}).sum(3);
+    const torch::Tensor r = torch::cat({rows0, rows12}, 2);  // [n,32,3,7]
+    const torch::Tensor cols0 = r.index({Slice(), Slice(), Slice(), Slice(0, 1)});
+    const torch::Tensor cols12 =
+        r.index({Slice(), Slice(), Slice(), Slice(1, 7)}).reshape({n, 32, 3, 2, 3}).sum(4);
+    const torch::Tensor pooled = (torch::cat({cols0, cols12}, 3) + ring_term) / 9.f;  // [n,32,3,3]
+    const torch::Tensor z = conv2d_relu(pooled, tex_conv7_);                         // [n,64,3,3]
+    result.narrow(0, c0, n).copy_(std::get<0>(z.reshape({n, 64, 9}).max(2)));
+  }
+  if (tm) tm->texture_patches = sampling;
+  torch::Tensor z = result;
+  if (tm) tm->tex_conv = lap(clock) - sampling;
   return z.t().unsqueeze(0).contiguous();  // [1,64,F]
 }
 
