@@ -1,0 +1,175 @@
+#include "texsal/gaze/gaze_maps.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "texsal/mesh/error.h"
+#include "texsal/raycast/parallel.h"
+
+namespace texsal {
+
+GazeProcessor::GazeProcessor(const TexturedMesh& mesh, const Stimulus& stimulus,
+                             const GazeOptions& options)
+    : stimulus_(stimulus), options_(options) {
+  norm_ = network_normalization(mesh.positions);
+  const std::vector<float> local = apply_normalization(mesh.positions, norm_);
+  num_faces_ = mesh.num_faces();
+  const int threads = resolve_threads(options.threads);
+  device_ = std::make_unique<RaycastDevice>("threads=" + std::to_string(threads));
+  scene_ = std::make_unique<RaycastScene>(*device_, local, mesh.faces, mesh.face_uvs, mesh.uvs);
+  FaceGeometry geo = compute_face_geometry(local, mesh.faces);
+  kernel_ = std::make_unique<ConeKernel>(*scene_, std::move(geo.centers), std::move(geo.normals),
+                                         options.kernel, stimulus.radius_m);
+}
+
+Ray GazeProcessor::local_ray(const GazeSample& s) const {
+  const Pose pose = pose_at(stimulus_, s.time_s);
+  Ray r;
+  r.origin = pose.to_local(s.gaze_origin).cast<float>();
+  r.dir = pose.dir_to_local(s.gaze_dir).normalized().cast<float>();
+  return r;
+}
+
+ParticipantMaps GazeProcessor::process(const GazeLog& log, const std::string& name) const {
+  const int64_t n = static_cast<int64_t>(log.samples.size());
+  const int threads = resolve_threads(options_.threads);
+  ParticipantMaps m;
+  m.name = name;
+  m.kernel.assign(num_faces_, 0.0);
+  m.dwell.assign(num_faces_, 0.0);
+  ParticipantStats& st = m.stats;
+  st.samples = n;
+  if (n == 0) return m;
+  st.duration_s = log.samples.back().time_s - log.samples.front().time_s;
+
+  // Local rays and hits of the valid samples.
+  std::vector<Ray> rays(n);
+  std::vector<Hit> hits(n);
+  parallel_chunks(n, threads, 2048, [&](int64_t b, int64_t e, int) {
+    for (int64_t i = b; i < e; ++i) {
+      if (!log.samples[i].valid) continue;
+      rays[i] = local_ray(log.samples[i]);
+      hits[i] = scene_->intersect(rays[i]);
+    }
+  });
+  std::vector<double> time(n);
+  std::vector<Eigen::Vector3d> dirs(n);
+  std::vector<uint8_t> valid(n);
+  for (int64_t i = 0; i < n; ++i) {
+    const GazeSample& s = log.samples[i];
+    time[i] = s.time_s;
+    dirs[i] = s.valid ? s.gaze_dir : Eigen::Vector3d::UnitZ();
+    valid[i] = s.valid ? 1 : 0;
+    if (s.valid) {
+      ++st.valid;
+      if (hits[i].face != kNone) ++st.hits;
+    }
+  }
+  st.missed = st.valid - st.hits;
+
+  const IvtResult ivt = classify_ivt(time, dirs, valid, options_.ivt);
+  st.gap_filled = ivt.num_gap_filled;
+  st.merged = ivt.num_merged;
+  st.discarded = ivt.num_discarded;
+  st.fixations = static_cast<int64_t>(ivt.fixations.size());
+
+  std::vector<int64_t> counted;
+  for (const IvtFixation& f : ivt.fixations) {
+    st.fixation_time_s += f.duration_s();
+    for (int64_t i = f.first; i <= f.last; ++i)
+      if (valid[i]) counted.push_back(i);
+    FixationRecord rec;
+    rec.ivt = f;
+    const double mid = 0.5 * (f.start_s + f.end_s);
+    double best = 1e300;
+    for (int64_t i = f.first; i <= f.last; ++i) {
+      if (!valid[i] || hits[i].face == kNone) continue;
+      const double d = std::abs(time[i] - mid);
+      if (d < best) {
+        best = d;
+        const Hit& h = hits[i];
+        rec.face = h.face;
+        rec.barycentric = {1.f - h.u - h.v, h.u, h.v};
+        const Eigen::Vector3d p = (rays[i].origin + h.t * rays[i].dir).cast<double>();
+        rec.local = p / norm_.scale + norm_.center;
+        rec.uv = h.uv;
+      }
+    }
+    m.fixations.push_back(rec);
+  }
+  st.kernel_samples = static_cast<int64_t>(counted.size());
+  for (int64_t i : counted)
+    if (hits[i].face != kNone) m.dwell[hits[i].face] += ivt.sample_dt[i];
+
+  // Kernel, per-thread accumulators.
+  std::vector<std::vector<double>> acc(threads);
+  std::vector<ConeScratch> scratch(threads);
+  parallel_chunks(static_cast<int64_t>(counted.size()), threads, 64,
+                  [&](int64_t b, int64_t e, int t) {
+                    if (acc[t].empty()) acc[t].assign(num_faces_, 0.0);
+                    for (int64_t k = b; k < e; ++k) {
+                      const int64_t i = counted[k];
+                      kernel_->accumulate(rays[i].origin, rays[i].dir, ivt.sample_dt[i],
+                                          acc[t].data(), scratch[t], static_cast<uint64_t>(i));
+                    }
+                  });
+  for (const auto& a : acc)
+    if (!a.empty())
+      for (int32_t f = 0; f < num_faces_; ++f) m.kernel[f] += a[f];
+  return m;
+}
+
+GazeStudy process_gaze(const TexturedMesh& mesh, const Stimulus& stimulus,
+                       const std::vector<GazeLog>& logs, const std::vector<std::string>& names,
+                       const GazeOptions& options,
+                       const std::function<void(size_t, const ParticipantMaps&)>& progress) {
+  if (names.size() != logs.size()) throw InvalidInputError("process_gaze: one name per log");
+  GazeProcessor proc(mesh, stimulus, options);
+  GazeStudy study;
+  const int32_t nf = mesh.num_faces();
+  std::vector<double> sum(nf, 0.0), dwell(nf, 0.0);
+  for (size_t i = 0; i < logs.size(); ++i) {
+    study.participants.push_back(proc.process(logs[i], names[i]));
+    const ParticipantMaps& m = study.participants.back();
+    for (int32_t f = 0; f < nf; ++f) {
+      sum[f] += m.kernel[f];
+      dwell[f] += m.dwell[f];
+    }
+    if (progress) progress(i, m);
+  }
+  const double mx = sum.empty() ? 0.0 : *std::max_element(sum.begin(), sum.end());
+  if (!(mx > 0)) {
+    throw InvalidInputError(stimulus.source_path +
+                            ": no fixation sample of any log sees the mesh; check \"center\", "
+                            "\"radius_m\" and \"rotation\" against the logs' world frame");
+  }
+  study.saliency.resize(nf);
+  study.fixation_map.resize(nf);
+  for (int32_t f = 0; f < nf; ++f) {
+    study.saliency[f] = static_cast<float>(sum[f] / mx);
+    study.fixation_map[f] = static_cast<float>(dwell[f]);
+  }
+  return study;
+}
+
+double pearson_cc(const std::vector<float>& a, const std::vector<float>& b) {
+  const size_t n = std::min(a.size(), b.size());
+  if (n == 0) return 0.0;
+  double ma = 0, mb = 0;
+  for (size_t i = 0; i < n; ++i) {
+    ma += a[i];
+    mb += b[i];
+  }
+  ma /= n;
+  mb /= n;
+  double sab = 0, saa = 0, sbb = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double x = a[i] - ma, y = b[i] - mb;
+    sab += x * y;
+    saa += x * x;
+    sbb += y * y;
+  }
+  return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0.0;
+}
+
+}  // namespace texsal

@@ -1,0 +1,143 @@
+// The pipeline on hand-made logs: rays taken into the turning mesh's frame at their own time,
+// counts of invalid and missed samples, dwell and kernel maps.
+#include "texsal/gaze/gaze_maps.h"
+
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "gaze_test_util.h"
+#include "support/test_helpers.h"
+#include "texsal/mesh/error.h"
+
+namespace texsal {
+namespace {
+
+Stimulus turntable() {
+  Stimulus s;
+  s.center = {0, 1.3, 0};
+  s.radius_m = 0.35;
+  s.axis = {0, 1, 0};
+  s.deg_per_s = -15.0;
+  s.source_path = "test-stimulus.json";
+  return s;
+}
+
+GazeLog fixed_gaze_log(int n, double rate, const Eigen::Vector3d& eye, const Eigen::Vector3d& dir) {
+  GazeLog log;
+  log.path = "fixed.csv";
+  for (int i = 0; i < n; ++i) {
+    GazeSample s;
+    s.time_s = i / rate;
+    s.gaze_origin = eye;
+    s.gaze_dir = dir.normalized();
+    s.valid = true;
+    log.samples.push_back(s);
+  }
+  return log;
+}
+
+TEST(GazeMaps, FixedWorldGazeAtATurningMeshMovesAcrossItsLocalFrame) {
+  const TexturedMesh sphere = test::icosphere(4);  // normalisation is the identity
+  GazeOptions opt;
+  opt.threads = 2;
+  const GazeProcessor proc(sphere, turntable(), opt);
+  const Eigen::Vector3d eye(0, 1.3, 2.0), dir(0, 0, -1);
+  // The world hit point stays at the front of the sphere while the local one moves: +z at 0 s;
+  // after 6 s at -15 deg/s, R(-90 deg about +y) has brought local +x to world +z; after 12 s, -z.
+  for (double t : {0.0, 6.0, 12.0}) {
+    GazeSample s;
+    s.time_s = t;
+    s.gaze_origin = eye;
+    s.gaze_dir = dir;
+    s.valid = true;
+    const Ray r = proc.local_ray(s);
+    const Hit h = proc.scene().intersect(r);
+    ASSERT_NE(h.face, kNone) << t;
+    const Eigen::Vector3d local = (r.origin + h.t * r.dir).cast<double>();
+    const Eigen::Vector3d world = pose_at(turntable(), t).to_world(local);
+    // The world hit point is fixed: the front of the sphere towards the eye.
+    EXPECT_NEAR((world - Eigen::Vector3d(0, 1.3, 0.35)).norm(), 0.0, 0.35 * 0.01) << t;
+    const Eigen::Vector3d expected_local = t == 0.0   ? Eigen::Vector3d(0, 0, 1)
+                                           : t == 6.0 ? Eigen::Vector3d(1, 0, 0)
+                                                      : Eigen::Vector3d(0, 0, -1);
+    EXPECT_NEAR((local - expected_local).norm(), 0.0, 0.01) << t;
+  }
+  // The whole 24 s log: one fixation (the world direction never moves) whose dwell sweeps the
+  // equator of the local frame.
+  const ParticipantMaps m = proc.process(fixed_gaze_log(24 * 120, 120.0, eye, dir), "fixed");
+  EXPECT_EQ(m.stats.fixations, 1);
+  EXPECT_EQ(m.stats.hits, 24 * 120);
+  std::set<int32_t> faces;
+  double dwell = 0;
+  for (int32_t f = 0; f < proc.num_faces(); ++f) {
+    if (m.dwell[f] > 0) faces.insert(f);
+    dwell += m.dwell[f];
+  }
+  EXPECT_GT(faces.size(), 40u);  // a static mesh would collect everything on one face
+  EXPECT_NEAR(dwell, 24.0, 1e-6);
+}
+
+TEST(GazeMaps, InvalidSamplesAndGazeMissingTheMeshAreCounted) {
+  const TexturedMesh sphere = test::icosphere(3);
+  GazeOptions opt;
+  opt.threads = 2;
+  opt.kernel.occlusion = true;
+  Stimulus still = turntable();
+  still.deg_per_s = 0;
+  const GazeProcessor proc(sphere, still, opt);
+  const Eigen::Vector3d eye(0, 1.3, 2.0);
+  GazeLog log;
+  log.path = "counts.csv";
+  for (int i = 0; i < 240; ++i) {
+    GazeSample s;
+    s.time_s = i / 120.0;
+    s.gaze_origin = eye;
+    // Samples 0..119 look at the mesh, 120..179 20 degrees beside it, 180..239 at it again.
+    s.gaze_dir = i >= 120 && i < 180 ? test::dir_deg(20.0) : test::dir_deg(0.0);
+    // 15 invalid samples: three blinks of 5 (41 ms, gap-filled) at 30, 90 and 200.
+    s.valid = !((i >= 30 && i < 35) || (i >= 90 && i < 95) || (i >= 200 && i < 205));
+    log.samples.push_back(s);
+  }
+  const ParticipantMaps m = proc.process(log, "counts");
+  EXPECT_EQ(m.stats.samples, 240);
+  EXPECT_EQ(m.stats.valid, 225);
+  EXPECT_EQ(m.stats.missed, 60);
+  EXPECT_EQ(m.stats.hits, 165);
+  EXPECT_EQ(m.stats.gap_filled, 15);
+  EXPECT_EQ(m.stats.fixations, 3);  // on, beside, on again
+  // Kernel samples are the valid ones inside fixations: gap-filled samples add nothing.
+  EXPECT_LE(m.stats.kernel_samples, 225);
+  double dwell = 0;
+  for (double d : m.dwell) dwell += d;
+  // Dwell counts only fixation samples that hit the mesh; the looking-away fixation adds none.
+  EXPECT_GT(dwell, 1.0);
+  EXPECT_LT(dwell, 165 / 120.0 + 1e-9);
+}
+
+TEST(GazeMaps, StudyIsScaledToMaxOneAndANeverSeenMeshIsAnError) {
+  const TexturedMesh sphere = test::icosphere(3);
+  GazeOptions opt;
+  opt.threads = 2;
+  Stimulus still = turntable();
+  still.deg_per_s = 0;
+  const GazeLog a = fixed_gaze_log(120, 120.0, {0, 1.3, 2}, {0, 0, -1});
+  const GazeStudy study = process_gaze(sphere, still, {a, a}, {"a", "b"}, opt);
+  ASSERT_EQ(study.saliency.size(), static_cast<size_t>(sphere.num_faces()));
+  EXPECT_FLOAT_EQ(*std::max_element(study.saliency.begin(), study.saliency.end()), 1.f);
+  double dwell = 0;
+  for (float d : study.fixation_map) dwell += d;
+  EXPECT_NEAR(dwell, 2.0, 1e-5);  // two participants, 1 s each
+  const GazeLog away = fixed_gaze_log(120, 120.0, {0, 1.3, 2}, {0, 0, 1});
+  try {
+    process_gaze(sphere, still, {away}, {"away"}, opt);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("test-stimulus.json: no fixation sample"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace texsal
