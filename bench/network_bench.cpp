@@ -4,7 +4,6 @@
 // checkpoint (random, in the published format); speed does not depend on their values.
 //
 //   build/bench/network_bench [runs=5] [threads=0 (all cores)]
-#include <sys/resource.h>
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -73,21 +72,26 @@ int main(int argc, char** argv) {
     }
   }
 
-  // End to end: the CLI on the file, as a user runs it; peak RSS of that process.
+  // End to end: the CLI on the file, as a user runs it, under GNU time for its own peak RSS
+  // (getrusage of children would report this process's size, inherited at fork).
   const std::string exe = TEXSAL_BINARY_PATH;
-  const std::string cmd = "'" + exe + "' predict '" + mesh_path + "' --weights '" + weights +
-                          "' -o '" + dir + "/out.csv' " +
+  const std::string rss_file = dir + "/time.txt";
+  const std::string cmd = "/usr/bin/time -f '%M' -o '" + rss_file + "' '" + exe + "' predict '" +
+                          mesh_path + "' --weights '" + weights + "' -o '" + dir + "/out.csv' " +
                           (threads > 0 ? "--threads " + std::to_string(threads) : std::string()) +
                           " 2>/dev/null";
+  long peak_kb = 0;
   const double e2e = bench::median_seconds(runs, [&] {
     if (std::system(cmd.c_str()) != 0) std::printf("  texsal predict failed\n");
+    FILE* fp = std::fopen(rss_file.c_str(), "r");
+    long kb = 0;
+    if (fp && std::fscanf(fp, "%ld", &kb) == 1) peak_kb = std::max(peak_kb, kb);
+    if (fp) std::fclose(fp);
   });
-  struct rusage usage {};
-  getrusage(RUSAGE_CHILDREN, &usage);
   std::printf(
-      "end to end (texsal predict: load, preprocess, forward, CSV): median %.3f s, peak RSS %.2f "
-      "GiB\n",
-      e2e, static_cast<double>(usage.ru_maxrss) / (1024.0 * 1024.0));
+      "end to end (texsal predict: load, preprocess, forward, CSV): median %.3f s, "
+      "peak RSS %.2f GiB\n",
+      e2e, static_cast<double>(peak_kb) / (1024.0 * 1024.0));
   std::printf(
       "published Python (torch 1.13, 2 threads): 23 s/forward glibc, 5.2 s with tcmalloc, "
       "peak RSS 2.1-2.7 GiB\n");

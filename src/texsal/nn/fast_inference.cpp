@@ -224,7 +224,7 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
     const torch::Tensor cols12 =
         r.index({Slice(), Slice(), Slice(), Slice(1, 7)}).reshape({n, 32, 3, 2, 3}).sum(4);
     const torch::Tensor pooled = (torch::cat({cols0, cols12}, 3) + ring_term) / 9.f;  // [n,32,3,3]
-    const torch::Tensor z = conv2d_relu(pooled, tex_conv7_);                         // [n,64,3,3]
+    const torch::Tensor z = conv2d_relu(pooled, tex_conv7_);                          // [n,64,3,3]
     result.narrow(0, c0, n).copy_(std::get<0>(z.reshape({n, 64, 9}).max(2)));
   }
   if (tm) tm->texture_patches = sampling;
@@ -278,7 +278,7 @@ torch::Tensor FastNet::forward(const NetInputs& in, PredictTimings* t) {
   torch::Tensor s1;
   for (int k = 0; k < 2; ++k) {
     const MeshConv& mc = mesh_conv_[k];
-    const torch::Tensor s_out = conv1d_relu(torch::cat({s, st, x}, 1), mc.combination);
+    torch::Tensor s_out = conv1d_relu(torch::cat({s, st, x}, 1), mc.combination);
     const int64_t ch = st.size(1);
     const torch::Tensor idx = in.neighbors.reshape({1, 1, f * 3}).expand({1, ch, f * 3});
     const torch::Tensor nb = st.gather(2, idx).reshape({1, ch, f, 3});
@@ -289,13 +289,22 @@ torch::Tensor FastNet::forward(const NetInputs& in, PredictTimings* t) {
     const torch::Tensor div = (n0 - st).abs() + (n1 - st).abs() + (n2 - st).abs();
     const torch::Tensor agg = conv1d_relu(torch::cat({st, sum, dif, div}, 1), mc.concat);
     st = conv1d_relu(agg, mc.aggregation);
-    s = s_out;
+    s = std::move(s_out);
     if (k == 0) s1 = s;
   }
   tm.mesh_conv = lap(clock);
 
-  const torch::Tensor s3 = conv1d_relu(torch::cat({s, st}, 1), fusion_);
-  torch::Tensor h = conv1d_relu(torch::cat({s1, s, s3}, 1), concat_);
+  // Tensors are released as soon as they are used: [1,1024,F] maps are 134 MB at F = 32,868.
+  torch::Tensor h;
+  {
+    torch::Tensor s3 = conv1d_relu(torch::cat({s, st}, 1), fusion_);
+    st.reset();
+    torch::Tensor cat = torch::cat({s1, s, s3}, 1);
+    s1.reset();
+    s.reset();
+    s3.reset();
+    h = conv1d_relu(cat, concat_);
+  }
   h = conv1d_relu(h, head_out_[0]);
   h = conv1d_relu(h, head_out_[1]);
   h = conv1d_relu(h, head_out_[2], /*relu=*/false);
