@@ -1,0 +1,267 @@
+// texsal simplify vs meshoptimizer on the shared meshes: at 8K and 16K faces (every shared mesh
+// with more faces than the target) and ToyCar at 10 %. Columns: time (median of runs), output
+// faces, input triangles per second, Hausdorff and RMS (fractions of the bbox diagonal),
+// saliency-weighted RMS, texture colour error (quality.h, 100K samples per direction).
+//
+// Saliency: a smooth synthetic map, exp(-d^2 / (2 (0.2 diag)^2)) with d the geodesic-ish
+// distance (Dijkstra over face centroids through shared edges; Euclidean where unreachable) from
+// the face with the highest centroid (+y, the head of the figures). The same map drives texsal's
+// weighting and the weighted error of every method.
+//
+// Peer: Debian's meshoptimizer 0.18 has no meshopt_simplifyWithAttributes (added in 0.20), so it
+// runs meshopt_simplify on a vertex buffer split by (position, uv, material): seams and material
+// boundaries are kept as attribute seams, but UVs do not enter its error. Open borders are locked
+// (meshopt_SimplifyLockBorder), as texsal locks them by default.
+//
+// With a fourth argument `classical`, the saliency is instead the training-free predictor's
+// (saliency/classical.h, SaliencyMethod::kClassical).
+//
+//   build/bench/simplify_bench [runs=3] [samples=100000] [strength=24] [blob|classical]
+#include <Eigen/Geometry>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <map>
+#include <queue>
+#include <string>
+#include <thread>
+#include <tuple>
+
+#include "bench_util.h"
+#include "texsal/mesh/mesh_io.h"
+#include "texsal/mesh/topology.h"
+#include "texsal/saliency/classical.h"
+#include "texsal/simplify/quality.h"
+#include "texsal/simplify/simplify.h"
+#ifdef TEXSAL_HAVE_MESHOPTIMIZER
+#include <meshoptimizer.h>
+#endif
+
+using namespace texsal;
+
+namespace {
+
+Eigen::Vector3d centroid(const TexturedMesh& m, int32_t f) {
+  return (m.position(m.faces[3 * f]) + m.position(m.faces[3 * f + 1]) +
+          m.position(m.faces[3 * f + 2]))
+             .cast<double>() /
+         3.0;
+}
+
+std::vector<float> blob_saliency(const TexturedMesh& m) {
+  const int32_t nf = m.num_faces();
+  const Topology topo = build_topology(m);
+  int32_t seed = 0;
+  for (int32_t f = 1; f < nf; ++f)
+    if (centroid(m, f).y() > centroid(m, seed).y()) seed = f;
+  std::vector<double> d(nf, std::numeric_limits<double>::infinity());
+  using Item = std::pair<double, int32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> q;
+  d[seed] = 0;
+  q.push({0, seed});
+  while (!q.empty()) {
+    const auto [dist, f] = q.top();
+    q.pop();
+    if (dist > d[f]) continue;
+    for (int k = 0; k < 3; ++k) {
+      const int32_t g = topo.edge_neighbors[3 * f + k];
+      if (g == f) continue;
+      const double nd = dist + (centroid(m, f) - centroid(m, g)).norm();
+      if (nd < d[g]) {
+        d[g] = nd;
+        q.push({nd, g});
+      }
+    }
+  }
+  const auto box = bounding_box(m);
+  const double sigma = 0.2 * (box.second - box.first).norm();
+  std::vector<float> s(nf);
+  for (int32_t f = 0; f < nf; ++f) {
+    const double dist = std::isfinite(d[f]) ? d[f] : (centroid(m, f) - centroid(m, seed)).norm();
+    s[f] = static_cast<float>(std::exp(-dist * dist / (2 * sigma * sigma)));
+  }
+  return s;
+}
+
+#ifdef TEXSAL_HAVE_MESHOPTIMIZER
+// Split vertices by (vertex, uv index, material), run meshopt_simplify, rebuild a textured mesh.
+struct MeshoptInput {
+  std::vector<float> vertices;  // x y z per split vertex
+  std::vector<float> uvs;
+  std::vector<int32_t> has_uv, material;
+  std::vector<unsigned> indices;
+};
+MeshoptInput meshopt_input(const TexturedMesh& m) {
+  MeshoptInput in;
+  std::map<std::tuple<int32_t, int32_t, int32_t>, unsigned> ids;
+  for (int32_t f = 0; f < m.num_faces(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int32_t v = m.faces[3 * f + c];
+      const int32_t t = m.face_uvs.empty() ? kNone : m.face_uvs[3 * f + c];
+      const int32_t mat = m.face_materials.empty() ? kNone : m.face_materials[f];
+      auto [it, inserted] =
+          ids.emplace(std::make_tuple(v, t, mat), static_cast<unsigned>(in.material.size()));
+      if (inserted) {
+        for (int k = 0; k < 3; ++k) in.vertices.push_back(m.positions[3 * v + k]);
+        in.uvs.push_back(t == kNone ? 0.f : m.uvs[2 * t]);
+        in.uvs.push_back(t == kNone ? 0.f : m.uvs[2 * t + 1]);
+        in.has_uv.push_back(t != kNone);
+        in.material.push_back(mat);
+      }
+      in.indices.push_back(it->second);
+    }
+  return in;
+}
+TexturedMesh meshopt_output(const TexturedMesh& src, const MeshoptInput& in,
+                            const std::vector<unsigned>& idx) {
+  TexturedMesh out;
+  out.positions = in.vertices;
+  out.uvs = in.uvs;
+  out.materials = src.materials;
+  out.images = src.images;
+  for (size_t i = 0; i < idx.size(); i += 3) {
+    for (int c = 0; c < 3; ++c) {
+      out.faces.push_back(static_cast<int32_t>(idx[i + c]));
+      if (!src.face_uvs.empty())
+        out.face_uvs.push_back(in.has_uv[idx[i + c]] ? static_cast<int32_t>(idx[i + c]) : kNone);
+    }
+    if (!src.face_materials.empty()) out.face_materials.push_back(in.material[idx[i]]);
+  }
+  return out;
+}
+#endif
+
+struct Row {
+  double seconds = 0;
+  int64_t faces = 0;
+  QualityReport q;
+};
+
+// Distances in units of the bbox diagonal: Hausdorff x 1e3, RMS and saliency-weighted RMS x 1e4.
+void print_row(const std::string& mesh, int64_t in_faces, const char* method, const Row& r) {
+  std::printf("| %-22s | %7lld | %-15s | %7lld | %8.1f | %6.2f | %7.3f | %7.3f | %7.3f | %6.4f |\n",
+              mesh.c_str(), static_cast<long long>(in_faces), method,
+              static_cast<long long>(r.faces), 1e3 * r.seconds, in_faces / r.seconds / 1e6,
+              1e3 * r.q.hausdorff, 1e4 * r.q.rms, 1e4 * r.q.weighted_rms, r.q.color_rms);
+}
+
+struct Totals {
+  double wrms_ratio_sum = 0, haus_ratio_sum = 0, color_vs_meshopt_sum = 0;
+  int n = 0, n_meshopt = 0;
+  double in_faces = 0, seconds_plain = 0, seconds_sal = 0;
+};
+
+double g_strength = kDefaultSaliencyStrength;
+bool g_classical = false;
+
+void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t samples,
+         Totals* totals) {
+  const TexturedMesh mesh = load_mesh(bench::shared_data() + "/meshes/" + rel);
+  const int64_t nf = mesh.num_faces();
+  if (target < 0) target = std::llround(ratio * static_cast<double>(nf));
+  if (target >= nf) return;
+  const std::vector<float> sal = g_classical
+                                     ? predict_classical(mesh, SaliencyMethod::kClassical).values
+                                     : blob_saliency(mesh);
+  QualityOptions qo;
+  qo.samples = samples;
+  std::string name = rel.substr(rel.find_last_of('/') + 1);
+  name = name.substr(0, name.find_last_of('.'));
+  auto texsal_row = [&](bool weighted) {
+    SimplifyOptions o;
+    o.target_faces = target;
+    if (weighted) o.saliency = sal;
+    o.strength = g_strength;
+    SimplifyResult res;
+    Row r;
+    r.seconds = bench::median_seconds(runs, [&] { res = simplify(mesh, o); });
+    r.faces = res.mesh.num_faces();
+    r.q = measure_quality(mesh, res.mesh, sal, qo);
+    return r;
+  };
+  const Row plain = texsal_row(false), weighted = texsal_row(true);
+  print_row(name, nf, "texsal", plain);
+  print_row(name, nf, "texsal+saliency", weighted);
+  totals->wrms_ratio_sum += weighted.q.weighted_rms / plain.q.weighted_rms;
+  totals->haus_ratio_sum += weighted.q.hausdorff / plain.q.hausdorff;
+  totals->in_faces += static_cast<double>(nf);
+  totals->seconds_plain += plain.seconds;
+  totals->seconds_sal += weighted.seconds;
+  ++totals->n;
+#ifdef TEXSAL_HAVE_MESHOPTIMIZER
+  const MeshoptInput in = meshopt_input(mesh);
+  std::vector<unsigned> idx(in.indices.size());
+  size_t count = 0;
+  Row mo;
+  mo.seconds = bench::median_seconds(runs, [&] {
+    count =
+        meshopt_simplify(idx.data(), in.indices.data(), in.indices.size(), in.vertices.data(),
+                         in.vertices.size() / 3, 3 * sizeof(float), static_cast<size_t>(target) * 3,
+                         1.0f, meshopt_SimplifyLockBorder, nullptr);
+  });
+  idx.resize(count);
+  const TexturedMesh mo_mesh = meshopt_output(mesh, in, idx);
+  mo.faces = mo_mesh.num_faces();
+  mo.q = measure_quality(mesh, mo_mesh, sal, qo);
+  print_row(name, nf, "meshopt 0.18", mo);
+  totals->color_vs_meshopt_sum += weighted.q.color_rms / mo.q.color_rms;
+  ++totals->n_meshopt;
+#endif
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int runs = argc > 1 ? std::atoi(argv[1]) : 3;
+  const int64_t samples = argc > 2 ? std::atoll(argv[2]) : 100000;
+  if (argc > 3) g_strength = std::atof(argv[3]);
+  g_classical = argc > 4 && std::string(argv[4]) == "classical";
+  std::printf(
+      "simplify_bench: median of %d runs, %u hardware threads (texsal simplify is "
+      "single-threaded), %lld quality samples per direction\n",
+      runs, std::thread::hardware_concurrency(), static_cast<long long>(samples));
+  std::printf("saliency: %s; texsal strength %.1f\n\n",
+              g_classical ? "predict_classical (classical)"
+                          : "synthetic geodesic Gaussian blob (sigma 0.2 diag) around the "
+                            "highest face",
+              g_strength);
+  const std::vector<std::string> meshes = {
+      "keenan-crane/blub/blub_textured.obj",
+      "keenan-crane/bob/bob_tri.obj",
+      "gltf-sample-assets/GlassVaseFlowers/GlassVaseFlowers.glb",
+      "gltf-sample-assets/IridescenceLamp/glTF/IridescenceLamp.gltf",
+      "gltf-sample-assets/MaterialsVariantsShoe/glTF/MaterialsVariantsShoe.gltf",
+      "gltf-sample-assets/SheenChair/glTF/SheenChair.gltf",
+      "sweethome3d/boyStanding/boyStanding.obj",
+      "sweethome3d/bulldog/bulldog.obj",
+      "sweethome3d/doll/doll.obj",
+      "sweethome3d/girlStanding/girlStanding.obj",
+      "sweethome3d/hamburger/hamburger.obj",
+      "sweethome3d/horse/horse.obj",
+      "sweethome3d/teddyBear/teddyBear.obj",
+  };
+  const char* header =
+      "| mesh                   | in tris | method          | out     | ms       | Mtri/s | "
+      "Hausdorff e-3 | RMS e-4 | sal-RMS e-4 | colour |\n"
+      "|---|---|---|---|---|---|---|---|---|---|\n";
+  Totals totals;
+  for (int64_t target : {8000, 16000}) {
+    std::printf("target %lld faces\n\n%s", static_cast<long long>(target), header);
+    for (const std::string& m : meshes) run(m, target, 0, runs, samples, &totals);
+    std::printf("\n");
+  }
+  std::printf("ToyCar at 10 %%\n\n%s", header);
+  run("gltf-sample-assets/ToyCar/glTF/ToyCar.gltf", -1, 0.1, runs, samples, &totals);
+  std::printf(
+      "\nmeans over %d rows: saliency-weighted RMS texsal+saliency / texsal = %.3f; "
+      "Hausdorff ratio = %.3f",
+      totals.n, totals.wrms_ratio_sum / totals.n, totals.haus_ratio_sum / totals.n);
+  if (totals.n_meshopt > 0)
+    std::printf("; colour error texsal+saliency / meshopt = %.3f",
+                totals.color_vs_meshopt_sum / totals.n_meshopt);
+  std::printf("\nthroughput over all rows: texsal %.2f M input tris/s, texsal+saliency %.2f\n",
+              totals.in_faces / totals.seconds_plain / 1e6,
+              totals.in_faces / totals.seconds_sal / 1e6);
+  return 0;
+}

@@ -1,0 +1,203 @@
+// texsal simplify MESH --faces N | --ratio R [--saliency S.csv | --predict[=METHOD]] [--strength W]
+// -o OUT
+//                [--report R.json] [--provenance P.csv] [--saliency-out S_OUT.csv]
+// Saliency-guided quadric simplification that keeps UV seams and materials (simplify/simplify.h).
+// Everything is computed before anything is written, and each file is written atomically.
+#include <chrono>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "cli/commands.h"
+#include "texsal/mesh/atomic_file.h"
+#include "texsal/mesh/error.h"
+#include "texsal/mesh/mesh_io.h"
+#include "texsal/saliency/classical.h"
+#include "texsal/saliency/face_values.h"
+#include "texsal/simplify/quality.h"
+#include "texsal/simplify/simplify.h"
+
+namespace texsal::cli {
+
+namespace {
+
+struct SimplifyArgs {
+  std::string mesh;
+  int64_t faces = -1;
+  double ratio = -1.0;
+  std::string saliency;
+  bool predict = false;
+  std::string predict_method;
+  double strength = kDefaultSaliencyStrength;
+  double uv_weight = 1.0;
+  bool unlock_boundary = false;
+  std::string output;
+  std::string report;
+  std::string provenance;
+  std::string saliency_out;
+  int64_t report_samples = 100000;
+};
+
+nlohmann::json quality_json(const QualityReport& q, bool weighted) {
+  nlohmann::json j;
+  j["hausdorff"] = q.hausdorff;
+  j["rms"] = q.rms;
+  j["forward_hausdorff"] = q.forward_hausdorff;
+  j["backward_hausdorff"] = q.backward_hausdorff;
+  if (weighted) {
+    j["saliency_weighted_hausdorff"] = q.weighted_hausdorff;
+    j["saliency_weighted_rms"] = q.weighted_rms;
+  }
+  j["color_rms"] = q.color_rms;
+  j["samples"] = {q.forward_samples, q.backward_samples};
+  j["units"] = "distances are fractions of the input bounding-box diagonal; colour is RGB in [0,1]";
+  return j;
+}
+
+std::string default_saliency_out(const std::string& output) {
+  const std::string ext = file_extension(output);
+  return output.substr(0, output.size() - ext.size()) + ".saliency.csv";
+}
+
+void run_simplify(const SimplifyArgs& a) {
+  const std::string ext = file_extension(a.output);
+  if (ext != ".obj" && ext != ".glb" && ext != ".gltf") {
+    throw InvalidInputError(a.output + ": write the simplified mesh as .obj (with .mtl) or .glb");
+  }
+  if ((a.faces < 0) == (a.ratio < 0)) {
+    throw InvalidInputError("simplify: give exactly one of --faces N or --ratio R");
+  }
+  const TexturedMesh mesh = load_mesh(a.mesh);
+  SimplifyOptions opt;
+  opt.target_faces = a.faces;
+  if (a.ratio >= 0) {
+    if (!(a.ratio > 0 && a.ratio <= 1)) {
+      throw InvalidInputError("--ratio " + std::to_string(a.ratio) +
+                              " is outside (0, 1]; pass the fraction of faces to keep, e.g. 0.1");
+    }
+    opt.target_ratio = a.ratio;
+  }
+  if (a.faces == 0) throw InvalidInputError("--faces 0: ask for at least 1 face");
+  if (!a.saliency.empty()) opt.saliency = read_face_values(a.saliency, mesh.num_faces());
+  std::string saliency_source = a.saliency;
+  if (a.predict) {
+    const std::string name = a.predict_method.empty() ? "classical" : a.predict_method;
+    SaliencyMethod method;
+    try {
+      method = parse_saliency_method(name);
+    } catch (const InvalidInputError&) {
+      throw InvalidInputError("--predict '" + name +
+                              "' is unknown; use classical (the default), geometry or texture");
+    }
+    SaliencyPrediction pred = predict_classical(mesh, method);
+    for (const std::string& w : pred.warnings)
+      std::fprintf(stderr, "texsal: warning: %s\n", w.c_str());
+    opt.saliency = std::move(pred.values);
+    saliency_source = std::string("predicted (") + saliency_method_name(pred.method_used) + ")";
+  }
+  if (!(a.strength >= 0)) {
+    throw InvalidInputError("--strength " + std::to_string(a.strength) + " must be >= 0");
+  }
+  opt.strength = a.strength;
+  opt.uv_weight = a.uv_weight;
+  opt.lock_boundary = !a.unlock_boundary;
+  const auto t0 = std::chrono::steady_clock::now();
+  const SimplifyResult res = simplify(mesh, opt);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  std::string report_text;
+  if (!a.report.empty()) {
+    QualityOptions qo;
+    qo.samples = a.report_samples;
+    const QualityReport q = measure_quality(mesh, res.mesh, opt.saliency, qo);
+    nlohmann::json j;
+    j["input"] = a.mesh;
+    j["output"] = a.output;
+    j["input_faces"] = res.input_faces;
+    j["output_faces"] = res.mesh.num_faces();
+    j["target_faces"] = res.target_faces;
+    j["stop_reason"] = to_string(res.stop_reason);
+    j["message"] = res.message;
+    j["saliency"] =
+        saliency_source.empty() ? nlohmann::json(nullptr) : nlohmann::json(saliency_source);
+    j["strength"] = opt.saliency.empty() ? 0.0 : opt.strength;
+    j["seconds"] = seconds;
+    j["collapses"] = res.collapses;
+    j["locked_vertices"] = res.locked_vertices;
+    j["nonmanifold_edges"] = res.nonmanifold_edges;
+    j["quality"] = quality_json(q, !opt.saliency.empty());
+    report_text = j.dump(2) + "\n";
+  }
+  std::string prov_text;
+  for (int32_t f : res.provenance) prov_text += std::to_string(f) + "\n";
+
+  // Write: mesh, then the side files (each atomic).
+  ensure_parent_directory(a.output);
+  save_mesh(res.mesh, a.output);
+  if (!a.provenance.empty()) {
+    ensure_parent_directory(a.provenance);
+    write_file_atomic(a.provenance, prov_text);
+  }
+  std::string sal_out;
+  if (!opt.saliency.empty()) {
+    sal_out = a.saliency_out.empty() ? default_saliency_out(a.output) : a.saliency_out;
+    ensure_parent_directory(sal_out);
+    write_face_values(sal_out, res.saliency);
+  }
+  if (!a.report.empty()) {
+    ensure_parent_directory(a.report);
+    write_file_atomic(a.report, report_text);
+  }
+  std::printf("%s: %s in %.3f s; wrote %s%s%s\n", a.mesh.c_str(), res.message.c_str(), seconds,
+              a.output.c_str(), sal_out.empty() ? "" : (", " + sal_out).c_str(),
+              a.report.empty() ? "" : (", " + a.report).c_str());
+  if (res.nonmanifold_edges > 0) {
+    std::printf("note: %lld non-manifold edges: their vertices were kept fixed\n",
+                static_cast<long long>(res.nonmanifold_edges));
+  }
+}
+
+void add_simplify_command(CLI::App& app) {
+  auto a = std::make_shared<SimplifyArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "simplify", "Saliency-guided simplification that keeps UVs, seams and materials");
+  cmd->add_option("mesh", a->mesh, "Mesh file (.obj, .gltf, .glb)")->required();
+  auto* faces = cmd->add_option("--faces", a->faces, "Target face count");
+  cmd->add_option("--ratio", a->ratio, "Fraction of the faces to keep, in (0, 1]")->excludes(faces);
+  auto* sal = cmd->add_option("--saliency", a->saliency,
+                              "Per-face saliency CSV (#F lines, the mesh's face order)");
+  cmd->add_option("--predict", a->predict_method,
+                  "Compute saliency first with a training-free predictor: classical (default), "
+                  "geometry or texture (write --predict=NAME, or put it after MESH)")
+      ->expected(0, 1)
+      ->excludes(sal)
+      ->each([a](const std::string&) { a->predict = true; });
+  cmd->add_option("--strength", a->strength,
+                  "Importance weight w = 1 + strength * s for normalised saliency s in [0,1]")
+      ->capture_default_str();
+  cmd->add_option("--uv-weight", a->uv_weight,
+                  "Weight of UV against position (diagonal units) in the quadric")
+      ->capture_default_str();
+  cmd->add_flag("--unlock-boundary", a->unlock_boundary,
+                "Let open-boundary vertices slide along the boundary (default: kept fixed)");
+  cmd->add_option("-o,--output", a->output, "Output .obj (+ .mtl, images copied) or .glb")
+      ->required();
+  cmd->add_option("--report", a->report, "Quality report JSON (distances, colour error)");
+  cmd->add_option("--report-samples", a->report_samples, "Surface samples per direction")
+      ->capture_default_str();
+  cmd->add_option("--provenance", a->provenance,
+                  "CSV of the input face each output face came from (one per line)");
+  cmd->add_option("--saliency-out", a->saliency_out,
+                  "Carried per-face saliency of the output (default: OUT.saliency.csv)");
+  cmd->callback([a, cmd]() {
+    if (cmd->count("--predict") > 0) a->predict = true;
+    run_simplify(*a);
+  });
+}
+
+}  // namespace
+
+TEXSAL_REGISTER_COMMAND(70, add_simplify_command);
+
+}  // namespace texsal::cli
