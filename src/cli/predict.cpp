@@ -38,6 +38,7 @@ struct PredictArgs {
   int threads = 0;
   bool reference_graph = false;
   bool allow_degenerate = false;
+  bool timings = false;
 };
 
 std::vector<std::string> read_list(const std::string& path) {
@@ -131,19 +132,29 @@ void run_predict(const PredictArgs& a) {
   popt.device = a.device;
   popt.threads = a.threads;
   popt.fast = !a.reference_graph;
+  using Clock = std::chrono::steady_clock;
+  auto since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  auto t0 = Clock::now();
   nn::SaliencyPredictor predictor(a.weights, popt);
+  const double load_weights = since(t0);
   NetworkInputOptions iopt = predictor.input_options();
   iopt.reject_degenerate = !a.allow_degenerate;
   Progress progress("predict", static_cast<int64_t>(meshes.size()), several);
   for (const std::string& path : meshes) {
+    t0 = Clock::now();
     const TexturedMesh mesh = load_mesh(path);
+    const double load = since(t0);
     if (!mesh.has_uvs()) {
       throw InvalidInputError(path +
                               ": has no texture coordinates; the published network needs a "
                               "textured mesh (UVs and a base-colour texture)");
     }
+    t0 = Clock::now();
     const Topology topo = build_topology(mesh);
     const NetworkInputs in = prepare_network_inputs(mesh, topo, iopt);
+    const double preprocess = since(t0);
     if (in.texture_material == kNone) {
       throw InvalidInputError(path +
                               ": has no base-colour texture; the published network needs one");
@@ -164,8 +175,19 @@ void run_predict(const PredictArgs& a) {
     }
     const std::vector<float> values = predictor.predict(in);
     const std::string csv = output_for(a.output, path, several, "_saliency.csv");
+    t0 = Clock::now();
     write_outputs(a, path, several, mesh, values);
+    const double write = since(t0);
     const auto& t = predictor.last_timings();
+    if (a.timings) {
+      std::fprintf(
+          stderr,
+          "timings %s: weights %.3f s (once), load %.3f s, preprocess %.3f s, network %.3f "
+          "s (texture_conv %.3f, patches %.3f, tex_conv %.3f, geometry %.3f, mesh_conv "
+          "%.3f, head %.3f), write %.3f s\n",
+          path.c_str(), load_weights, load, preprocess, t.total, t.texture_conv, t.texture_patches,
+          t.tex_conv, t.geometry, t.mesh_conv, t.head, write);
+    }
     progress.step(fs::path(path).filename().string() + ": " + std::to_string(mesh.num_faces()) +
                   " faces, network " + format_seconds(t.total) + " -> " + csv);
   }
@@ -193,6 +215,8 @@ void add_predict_command(CLI::App& app) {
       ->check(CLI::Range(0, 1024));
   cmd->add_flag("--reference-graph", a->reference_graph,
                 "Run the network's module graph as published instead of the folded fast path");
+  cmd->add_flag("--timings", a->timings,
+                "Print where the time goes (per stage and network module)");
   cmd->add_flag("--allow-degenerate", a->allow_degenerate,
                 "Accept zero-area faces (zero normals, as the published code)");
   cmd->callback([a]() { run_predict(*a); });

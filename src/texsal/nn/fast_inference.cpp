@@ -274,19 +274,22 @@ torch::Tensor FastNet::forward(const NetInputs& in, PredictTimings* t) {
   tm.geometry = lap(clock);
 
   // Aggregation blocks.
+  const torch::Tensor slot_major =
+      in.neighbors.reshape({1, f, 3}).permute({0, 2, 1}).reshape({1, 1, 3 * f});
   torch::Tensor s = s0, st = t0, t2;
   torch::Tensor s1;
   for (int k = 0; k < 2; ++k) {
     const MeshConv& mc = mesh_conv_[k];
     torch::Tensor s_out = conv1d_relu(torch::cat({s, st, x}, 1), mc.combination);
     const int64_t ch = st.size(1);
-    const torch::Tensor idx = in.neighbors.reshape({1, 1, f * 3}).expand({1, ch, f * 3});
-    const torch::Tensor nb = st.gather(2, idx).reshape({1, ch, f, 3});
-    const torch::Tensor n0 = nb.select(3, 0), n1 = nb.select(3, 1), n2 = nb.select(3, 2);
+    // Neighbours gathered slot-major ([1,C,3F]: slot k is a contiguous [1,C,F] slice), so the
+    // elementwise terms below run on contiguous memory.
+    const torch::Tensor nb = st.gather(2, slot_major.expand({1, ch, 3 * f}));
+    const torch::Tensor n0 = nb.narrow(2, 0, f), n1 = nb.narrow(2, f, f),
+                        n2 = nb.narrow(2, 2 * f, f);
     const torch::Tensor sum = n0 + n1 + n2;
-    const torch::Tensor d10 = (n1 - n0).abs();
-    const torch::Tensor dif = (n2 - n1).abs() + d10 + d10;  // |n2-n1| + |n1-n0| + |n0-n1|
-    const torch::Tensor div = (n0 - st).abs() + (n1 - st).abs() + (n2 - st).abs();
+    const torch::Tensor dif = (n2 - n1).abs_().add_((n1 - n0).abs_(), 2.0);  // |n2-n1| + 2|n1-n0|
+    const torch::Tensor div = (n0 - st).abs_().add_((n1 - st).abs_()).add_((n2 - st).abs_());
     const torch::Tensor agg = conv1d_relu(torch::cat({st, sum, dif, div}, 1), mc.concat);
     st = conv1d_relu(agg, mc.aggregation);
     s = std::move(s_out);

@@ -758,6 +758,11 @@ bool ArchiveTensor::is_contiguous() const {
 
 std::vector<float> ArchiveTensor::to_float() const {
   std::vector<float> out;
+  if (dtype == TensorDType::kFloat32 && is_contiguous()) {  // the common case: one copy
+    out.resize(static_cast<size_t>(numel()));
+    if (!out.empty()) std::memcpy(out.data(), storage->data() + storage_offset * 4, out.size() * 4);
+    return out;
+  }
   out.reserve(static_cast<size_t>(numel()));
   for_each_offset(*this, [&](size_t off) {
     out.push_back(static_cast<float>(element_as_double(storage->data() + off, dtype)));
