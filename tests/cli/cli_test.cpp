@@ -16,41 +16,10 @@ namespace fs = std::filesystem;
 namespace texsal {
 namespace {
 
-struct ManifestEntry {
-  std::string path;
-  long faces = 0;
-};
-
-// Mesh rows of MANIFEST.txt. glTF rows give the per-mesh count in the triangle column and the count
-// with instances expanded as "inst_tris=N" in the details: texsal expands instances.
-std::vector<ManifestEntry> manifest_meshes() {
-  std::ifstream in(test::shared_data() + "/meshes/MANIFEST.txt");
-  std::vector<ManifestEntry> out;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> cols;
-    std::stringstream ss(line);
-    std::string col;
-    while (std::getline(ss, col, '|')) {
-      const size_t a = col.find_first_not_of(' '), b = col.find_last_not_of(' ');
-      cols.push_back(a == std::string::npos ? "" : col.substr(a, b - a + 1));
-    }
-    if (cols.size() < 7 || cols[3].empty()) continue;
-    const std::string ext = file_extension(cols[0]);
-    if (ext != ".obj" && ext != ".gltf" && ext != ".glb") continue;
-    ManifestEntry e{cols[0], std::stol(cols[3])};
-    const size_t inst = cols[6].find("inst_tris=");
-    if (inst != std::string::npos) e.faces = std::stol(cols[6].substr(inst + 10));
-    out.push_back(e);
-  }
-  return out;
-}
-
 TEST(CliInfo, EverySharedMeshLoadsWithManifestFaceCount) {
-  const std::vector<ManifestEntry> meshes = manifest_meshes();
+  const std::vector<test::ManifestMesh> meshes = test::manifest_meshes();
   ASSERT_GE(meshes.size(), 20u);
-  for (const ManifestEntry& e : meshes) {
+  for (const test::ManifestMesh& e : meshes) {
     const test::RunResult r = test::run_texsal("info --json '" + test::shared_mesh(e.path) + "'");
     ASSERT_EQ(r.exit_code, 0) << e.path << ": " << r.err;
     const nlohmann::json j = nlohmann::json::parse(r.out);

@@ -214,24 +214,9 @@ TEST(ClassicalSaliency, EmptyMeshIsAnError) {
   EXPECT_THROW(predict_classical(m, SaliencyMethod::kGeometry), InvalidInputError);
 }
 
-// Mesh rows of MANIFEST.txt (as tests/cli/cli_test.cpp reads them).
 std::vector<std::string> manifest_meshes() {
-  std::ifstream in(test::shared_data() + "/meshes/MANIFEST.txt");
   std::vector<std::string> out;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> cols;
-    std::stringstream ss(line);
-    std::string col;
-    while (std::getline(ss, col, '|')) {
-      const size_t a = col.find_first_not_of(' '), b = col.find_last_not_of(' ');
-      cols.push_back(a == std::string::npos ? "" : col.substr(a, b - a + 1));
-    }
-    if (cols.size() < 7 || cols[3].empty()) continue;
-    const std::string ext = file_extension(cols[0]);
-    if (ext == ".obj" || ext == ".gltf" || ext == ".glb") out.push_back(cols[0]);
-  }
+  for (const test::ManifestMesh& m : test::manifest_meshes()) out.push_back(m.path);
   return out;
 }
 

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -24,6 +25,32 @@ std::string shared_data() {
 
 std::string shared_mesh(const std::string& rel) {
   return shared_data() + "/meshes/" + rel;
+}
+
+std::vector<ManifestMesh> manifest_meshes() {
+  std::ifstream in(shared_data() + "/meshes/MANIFEST.txt");
+  std::vector<ManifestMesh> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> cols;
+    std::stringstream ss(line);
+    std::string col;
+    while (std::getline(ss, col, '|')) {
+      const size_t a = col.find_first_not_of(' '), b = col.find_last_not_of(' ');
+      cols.push_back(a == std::string::npos ? "" : col.substr(a, b - a + 1));
+    }
+    if (cols.size() < 7 || cols[3].empty()) continue;
+    const size_t dot = cols[0].rfind('.');
+    std::string ext = dot == std::string::npos ? "" : cols[0].substr(dot);
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (ext != ".obj" && ext != ".gltf" && ext != ".glb") continue;
+    ManifestMesh m{cols[0], std::stol(cols[3])};
+    const size_t inst = cols[6].find("inst_tris=");
+    if (inst != std::string::npos) m.faces = std::stol(cols[6].substr(inst + 10));
+    out.push_back(m);
+  }
+  return out;
 }
 
 std::string temp_dir(const std::string& tag) {

@@ -13,6 +13,15 @@ namespace texsal::test {
 std::string shared_data();
 /// shared_data() + "/meshes/" + rel.
 std::string shared_mesh(const std::string& rel);
+/// A mesh row of ../shared/data/meshes/MANIFEST.txt: its path under meshes/ and its triangle count.
+/// glTF rows give the per-mesh count in the triangle column and the count with instances expanded
+/// as "inst_tris=N" in the details; `faces` is the expanded one (texsal expands instances).
+struct ManifestMesh {
+  std::string path;
+  long faces = 0;
+};
+/// Every .obj / .gltf / .glb row of MANIFEST.txt, in file order.
+std::vector<ManifestMesh> manifest_meshes();
 /// A fresh empty folder under the build tree's temp area, unique per call.
 std::string temp_dir(const std::string& tag);
 /// Writes text to a file (creating folders); returns the path.
