@@ -146,7 +146,8 @@ SaliencyPredictor::SaliencyPredictor(const std::string& weights, const Predictor
   load_state_dict(impl_->net, dict, weights, &impl_->info);
   impl_->net->eval();
   impl_->net->to(impl_->device);
-  if (options.fast) impl_->fast = std::make_unique<FastNet>(impl_->net);
+  // The fast path's patch sampler is a CPU kernel: on CUDA the module graph runs (cuDNN).
+  if (options.fast && impl_->device.is_cpu()) impl_->fast = std::make_unique<FastNet>(impl_->net);
 }
 
 SaliencyPredictor::~SaliencyPredictor() = default;

@@ -15,7 +15,7 @@ struct PredictorOptions {
   int threads = 0;             ///< intra-op threads; 0 = the machine's hardware threads
   /// Inference with BatchNorm folded into the convolutions and the texture branch as batched
   /// GEMMs over the 9x9 patches (same outputs within float rounding). false: the module graph
-  /// exactly as the published code runs it.
+  /// exactly as the published code runs it. CPU only: on CUDA the module graph always runs.
   bool fast = true;
 };
 
