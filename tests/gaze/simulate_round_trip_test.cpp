@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "support/test_helpers.h"
+#include "texsal/gaze/gaze_maps.h"
 #include "texsal/mesh/geometry.h"
 #include "texsal/mesh/mesh_io.h"
 
@@ -36,24 +37,6 @@ void write_face_values(const std::string& path, const std::vector<float>& v) {
     s += buf;
   }
   test::write_text(path, s);
-}
-
-double pearson(const std::vector<float>& a, const std::vector<float>& b) {
-  const size_t n = a.size();
-  double ma = 0, mb = 0;
-  for (size_t i = 0; i < n; ++i) {
-    ma += a[i];
-    mb += b[i];
-  }
-  ma /= n;
-  mb /= n;
-  double sab = 0, saa = 0, sbb = 0;
-  for (size_t i = 0; i < n; ++i) {
-    sab += (a[i] - ma) * (b[i] - mb);
-    saa += (a[i] - ma) * (a[i] - ma);
-    sbb += (b[i] - mb) * (b[i] - mb);
-  }
-  return sab / std::sqrt(saa * sbb);
 }
 
 const char* kSpot = "keenan-crane/spot/spot_textured.obj";
@@ -111,7 +94,7 @@ TEST(SimulateRoundTrip, RecoveredMapCorrelatesWithTheAttentionMap) {
                                                "/logs/stimulus.json'" + logs + " -o '" + out + "'");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const std::vector<float> sal = read_face_values(out + "/saliency.csv", mesh.num_faces());
-    const double cc = pearson(sal, attention);
+    const double cc = pearson_cc(sal, attention);
     ccs.push_back(cc);
     std::printf("  %12d   %.3f\n", n, cc);
     if (n == kParticipants) {
