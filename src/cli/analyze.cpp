@@ -1,4 +1,5 @@
-// texsal analyze --dataset ROOT [--condition C] | MESH --gt CSV  [--json] [--plot PNG]
+// texsal analyze --dataset ROOT [--condition C] [--target-condition T] [--json] [--plot PNG]
+// texsal analyze MESH --gt CSV [--json] [--plot PNG]
 // The paper's statistics (saliency/statistics.h): P(|K| salient > non-salient) and P(colour
 // variance salient > non-salient) for the top 10/20/30 % of faces, per mesh and pooled.
 // Everything is computed before anything is written: a bad input leaves no plot and no report.
@@ -16,6 +17,7 @@
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/image.h"
 #include "texsal/mesh/mesh_io.h"
+#include "texsal/saliency/dataset.h"
 #include "texsal/saliency/face_values.h"
 #include "texsal/saliency/statistics.h"
 
@@ -30,6 +32,7 @@ struct AnalyzeArgs {
   std::string gt;
   std::string dataset;
   std::string condition;
+  std::string target_condition;
   std::string plot;
   bool json = false;
   bool quiet = false;
@@ -42,47 +45,32 @@ struct Item {
   std::string csv;
 };
 
-std::vector<Item> dataset_items(const std::string& root, const std::string& condition) {
-  const fs::path mesh_root = fs::path(root) / "MeshFile";
-  if (!fs::is_directory(mesh_root)) {
-    throw IOError(root +
-                  ": no MeshFile/ folder; --dataset expects the published layout "
-                  "ROOT/MeshFile/<condition>/<folder>/<name>.obj and "
-                  "ROOT/SaliencyMap/<condition>/<name>.csv");
-  }
+// Every mesh of the dataset (saliency/dataset.h), condition by condition, so that the same mesh
+// name may appear under several conditions; named "<condition>/<stem>". A missing ground truth is
+// an error here: the statistics need every mesh's map.
+std::vector<Item> dataset_items(const std::string& root, const std::string& condition,
+                                const std::string& target_condition) {
   std::vector<std::string> conditions;
   if (!condition.empty()) {
-    if (!fs::is_directory(mesh_root / condition)) {
-      throw IOError((mesh_root / condition).string() +
-                    ": no such condition folder; check --condition against ROOT/MeshFile/");
-    }
     conditions.push_back(condition);
   } else {
-    for (const auto& e : fs::directory_iterator(mesh_root))
-      if (e.is_directory()) conditions.push_back(e.path().filename().string());
-    std::sort(conditions.begin(), conditions.end());
+    conditions = dataset_conditions(root);
   }
   std::vector<Item> items;
   for (const std::string& c : conditions) {
-    std::vector<fs::path> objs;
-    for (const auto& e : fs::recursive_directory_iterator(mesh_root / c)) {
-      if (e.is_regular_file() && file_extension(e.path().string()) == ".obj")
-        objs.push_back(e.path());
-    }
-    std::sort(objs.begin(), objs.end());
-    for (const fs::path& p : objs) {
-      const std::string stem = p.stem().string();
-      const fs::path csv = fs::path(root) / "SaliencyMap" / c / (stem + ".csv");
-      if (!fs::is_regular_file(csv)) {
-        throw IOError(csv.string() + ": missing ground truth for " + p.string() +
-                      "; every mesh needs SaliencyMap/<condition>/<name>.csv");
-      }
-      items.push_back({c + "/" + stem, p.string(), csv.string()});
+    DatasetOptions o;
+    o.condition = c;
+    o.target_condition = target_condition;
+    o.train_fraction = 1.0;
+    for (const DatasetItem& d : all_items(read_dataset(root, o))) {
+      require_files(d);
+      items.push_back({d.condition + "/" + d.name, d.mesh_path, d.saliency_csv});
     }
   }
   if (items.empty()) {
-    throw InvalidInputError(root + ": no .obj meshes under MeshFile/" +
-                            (condition.empty() ? std::string() : condition + "/"));
+    throw InvalidInputError(root +
+                            ": no condition folders under MeshFile/; the published layout is "
+                            "ROOT/MeshFile/<condition>/<folder>/<name>.obj");
   }
   return items;
 }
@@ -255,6 +243,9 @@ void add_analyze_command(CLI::App& app) {
                                   "ROOT/SaliencyMap/<condition>/<name>.csv");
   cmd->add_option("--condition", a->condition, "Only this condition (default: all)")
       ->needs(dataset);
+  cmd->add_option("--target-condition", a->target_condition,
+                  "The SaliencyMap/ folder of the ground truth (default: the mesh's condition)")
+      ->needs(dataset);
   dataset->excludes(mesh)->excludes(gt);
   mesh->needs(gt);
   gt->needs(mesh);
@@ -274,7 +265,7 @@ void add_analyze_command(CLI::App& app) {
     }
     std::vector<Item> items;
     if (!a->dataset.empty()) {
-      items = dataset_items(a->dataset, a->condition);
+      items = dataset_items(a->dataset, a->condition, a->target_condition);
     } else {
       items.push_back({fs::path(a->mesh).filename().string(), a->mesh, a->gt});
     }
