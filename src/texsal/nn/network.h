@@ -10,6 +10,10 @@
 
 #include <torch/torch.h>
 
+#include <vector>
+
+#include "texsal/nn/network_config.h"
+
 namespace texsal::nn {
 
 /// Inputs of one forward pass, channel-first as the published training script feeds them.
@@ -23,19 +27,26 @@ struct NetInputs {
   torch::Tensor ring_3;     ///< [B,F,12] i64
   torch::Tensor texture;    ///< [B,3,H,W] f32, rows flipped (row 0 = v 0)
   torch::Tensor uv_grid;    ///< [B,F,9,9,3] f32, grid_sample coordinates, z = 0
+  torch::Tensor colors;     ///< [B,3,F] f32 per-face colour (the "color" stage only)
+
+  /// A packed batch of meshes of any face counts: B = 1, the meshes' faces one after another
+  /// (neighbour and ring indices offset accordingly), `segments` their face counts and
+  /// `textures` their [1,3,H,W] textures. Every BatchNorm then sees the statistics over all faces
+  /// (pixels) of all meshes, as the published [B,...] batch does when the counts are equal;
+  /// convolutions along the face axis and over textures run per mesh. Empty: an ordinary batch.
+  std::vector<int64_t> segments;
+  std::vector<torch::Tensor> textures;
 
   NetInputs to(const torch::Device& device) const;
 };
 
-struct TexMeshSaliencyNetOptions {
-  TORCH_ARG(int64_t, num_kernel) = 64;  ///< directional bases per CurveDescriptor
-};
+using TexMeshSaliencyNetOptions = NetworkConfig;
 
 // ----------------------------------------------------------------------------------------------
 // A. Spatial descriptor: pointwise MLP 3 -> 64 -> 64 on face centres.
 class SpatialDescriptorImpl : public torch::nn::Module {
  public:
-  SpatialDescriptorImpl();
+  explicit SpatialDescriptorImpl(int64_t width = 64);
   torch::Tensor forward(const torch::Tensor& centers);  // [B,3,F] -> [B,64,F]
   torch::nn::Sequential spatial_mlp{nullptr};
 };
@@ -44,7 +55,7 @@ TORCH_MODULE(SpatialDescriptor);
 // B. FacePostionRelation (the published spelling is the parameter prefix "FPR").
 class FacePositionRelationImpl : public torch::nn::Module {
  public:
-  FacePositionRelationImpl();
+  explicit FacePositionRelationImpl(int64_t mid = 32, int64_t out = 64);
   torch::Tensor forward(const torch::Tensor& corners);  // [B,9,F] -> [B,64,F]
   torch::nn::Sequential rotate_mlp{nullptr};
   torch::nn::Sequential fusion_mlp{nullptr};
@@ -62,22 +73,43 @@ class CurveDescriptorImpl : public torch::nn::Module {
 };
 TORCH_MODULE(CurveDescriptor);
 
-// E. FaceTex_Descriptor: the texture alignment module.
+// E. FaceTex_Descriptor: the texture alignment module. Without the latent code (ablation) the
+// raw texture is sampled and texture_conv does not exist.
 class FaceTexDescriptorImpl : public torch::nn::Module {
  public:
-  FaceTexDescriptorImpl();
+  explicit FaceTexDescriptorImpl(const NetworkConfig& config = {});
   /// [B,3,H,W] texture, [B,F,9,9,3] grid -> [B,64,F]
   torch::Tensor forward(const torch::Tensor& texture, const torch::Tensor& uv_grid);
+  /// A packed batch (NetInputs::segments): one texture per mesh -> [1,64,sum F].
+  torch::Tensor forward_packed(const std::vector<torch::Tensor>& textures,
+                               const torch::Tensor& uv_grid, const std::vector<int64_t>& segments);
   torch::nn::Sequential texture_conv{nullptr};
   torch::nn::Sequential tex_conv{nullptr};
+  int64_t latent_channels = 16, out_channels = 64;
+  bool bilinear = true;
+
+ private:
+  torch::Tensor patch_features(const torch::Tensor& patches);  // [B,C,F,9,9] -> [B,64,F]
 };
 TORCH_MODULE(FaceTexDescriptor);
+
+// The "Color" stage's per-face colour encoder (not in the published code): pointwise MLP
+// 3 -> 64 -> 64 in place of the texture alignment module.
+class FaceColorDescriptorImpl : public torch::nn::Module {
+ public:
+  explicit FaceColorDescriptorImpl(int64_t width = 64);
+  torch::Tensor forward(const torch::Tensor& colors);  // [B,3,F] -> [B,64,F]
+  torch::nn::Sequential color_mlp{nullptr};
+};
+TORCH_MODULE(FaceColorDescriptor);
 
 // F. MeshConvolution, method 'Aggregation'.
 class MeshConvolutionImpl : public torch::nn::Module {
  public:
+  /// aggregation = false: the structural stream gets no neighbour terms (concat_mlp sees only
+  /// the face's own features), the "w/o Aggregation" ablation.
   MeshConvolutionImpl(int64_t spatial_in, int64_t structural_in, int64_t tex_in,
-                      int64_t spatial_out, int64_t structural_out);
+                      int64_t spatial_out, int64_t structural_out, bool aggregation = true);
   /// Returns {spatial_out [B,S',F], structural_out [B,C',F]}.
   std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& spatial,
                                                   const torch::Tensor& structural,
@@ -86,29 +118,39 @@ class MeshConvolutionImpl : public torch::nn::Module {
   torch::nn::Sequential combination_mlp{nullptr};
   torch::nn::Sequential concat_mlp{nullptr};
   torch::nn::Sequential aggregation_mlp{nullptr};
+  bool aggregation = true;
 };
 TORCH_MODULE(MeshConvolution);
 
-// The whole network.
+// The whole network. With the default NetworkConfig it is exactly the published model; switched
+// off parts are not created (their parameters do not exist), and the layers after them get
+// correspondingly fewer input channels. Depth D: mesh_conv1..D with widths 256, 512, 1024, ...;
+// the head concatenates every block's spatial output and fusion_mlp(s_D, t_D).
 class TexMeshSaliencyNetImpl : public torch::nn::Module {
  public:
-  explicit TexMeshSaliencyNetImpl(const TexMeshSaliencyNetOptions& options = {});
-  /// [B,F] saliency in (0,1).
+  explicit TexMeshSaliencyNetImpl(const NetworkConfig& config = {});
+  /// [B,F] saliency in (0,1); a packed batch gives [1, sum F].
   torch::Tensor forward(const NetInputs& in);
 
   /// The stages before the head, exposed for per-module timing and the fast inference path.
   torch::Tensor structural_stream(const NetInputs& in);  ///< t0 [B,131,F]
   torch::Tensor head(const torch::Tensor& s1, const torch::Tensor& s2, const torch::Tensor& t2);
 
-  TexMeshSaliencyNetOptions options;
+  NetworkConfig options;
   SpatialDescriptor spatial_descriptor{nullptr};
   FacePositionRelation FPR{nullptr};
   CurveDescriptor curve_descriptor_1{nullptr}, curve_descriptor_2{nullptr},
       curve_descriptor_3{nullptr};
   torch::nn::Sequential curve_fusion{nullptr};
   FaceTexDescriptor FaceTex_Descriptor{nullptr};
-  MeshConvolution mesh_conv1{nullptr}, mesh_conv2{nullptr};
+  FaceColorDescriptor FaceColor_Descriptor{nullptr};
+  std::vector<MeshConvolution> mesh_convs;
+  MeshConvolution mesh_conv1{nullptr}, mesh_conv2{nullptr};  ///< mesh_convs[0], [1] if present
   torch::nn::Sequential fusion_mlp{nullptr}, concat_mlp{nullptr}, conv_out{nullptr};
+
+ private:
+  torch::Tensor head_all(const std::vector<torch::Tensor>& spatial, const torch::Tensor& last_t,
+                         const std::vector<int64_t>& segments);
 };
 TORCH_MODULE(TexMeshSaliencyNet);
 

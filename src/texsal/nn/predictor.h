@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "texsal/nn/network_config.h"
 #include "texsal/texture/network_inputs.h"
 
 namespace texsal::nn {
@@ -27,6 +28,7 @@ struct CheckpointInfo {
   bool imagenet_normalize = false;
   std::string stage = "texture";
   int texture_size = 1024;
+  NetworkConfig network;  ///< the architecture (texsal's record; published: the default)
   int64_t num_parameters = 0;
 };
 

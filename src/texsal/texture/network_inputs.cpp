@@ -81,6 +81,8 @@ NetworkInputs prepare_network_inputs(const TexturedMesh& mesh, const Topology& t
   const Normalization norm = network_normalization(mesh.positions);
   const std::vector<float> p = apply_normalization(mesh.positions, norm);
   FaceGeometry g = compute_face_geometry(p, mesh.faces);
+  in.areas = std::move(g.areas);
+  in.positions = p;
   in.centers = std::move(g.centers);
   in.corners = std::move(g.corners);
   // Normals of the raw positions (the published code takes them before normalising).
@@ -91,7 +93,7 @@ NetworkInputs prepare_network_inputs(const TexturedMesh& mesh, const Topology& t
   in.ring_1.assign(rings.ring1.begin(), rings.ring1.end());
   in.ring_2.assign(rings.ring2.begin(), rings.ring2.end());
   in.ring_3.assign(rings.ring3.begin(), rings.ring3.end());
-  in.uv_grid = compute_uv_grids(mesh);
+  in.uv_grid = compute_uv_grids(mesh, options.grid_expand);
 
   // Texture: [3,H,W] floats in [0,1], shorter side resized, rows flipped (row 0 = v = 0).
   in.texture_material = dominant_textured_material(mesh);
@@ -145,6 +147,27 @@ NetworkInputs prepare_network_inputs(const TexturedMesh& mesh, const Topology& t
         for (int64_t x = 0; x < w; ++x) out[x] = (row[x] - kMean[c]) / kStd[c];
       } else {
         std::copy(row, row + w, out);
+      }
+    }
+  }
+  // Per-face colour: the texture at the face's UV centroid, with grid_sample's convention
+  // (bilinear, align_corners, zero padding) on the flipped texture, so x = u (W-1), y = v (H-1).
+  in.colors.assign(static_cast<size_t>(nf) * 3, 0.f);
+  for (int32_t f = 0; f < nf; ++f) {
+    Eigen::Vector2f uv = Eigen::Vector2f::Zero();
+    for (int c = 0; c < 3; ++c) uv += mesh.corner_uv(f, c);
+    uv /= 3.f;
+    const float ix = uv.x() * static_cast<float>(w - 1), iy = uv.y() * static_cast<float>(h - 1);
+    const float fx = std::floor(ix), fy = std::floor(iy);
+    const int64_t x0 = static_cast<int64_t>(fx), y0 = static_cast<int64_t>(fy);
+    const float ax = ix - fx, ay = iy - fy;
+    const float wts[4] = {(1 - ax) * (1 - ay), ax * (1 - ay), (1 - ax) * ay, ax * ay};
+    const int64_t xs[4] = {x0, x0 + 1, x0, x0 + 1}, ys[4] = {y0, y0, y0 + 1, y0 + 1};
+    for (int q = 0; q < 4; ++q) {
+      if (xs[q] < 0 || xs[q] >= w || ys[q] < 0 || ys[q] >= h) continue;
+      for (int c = 0; c < 3; ++c) {
+        in.colors[static_cast<size_t>(f) * 3 + c] +=
+            wts[q] * in.texture[static_cast<size_t>((c * h + ys[q]) * w + xs[q])];
       }
     }
   }

@@ -22,6 +22,8 @@ struct NetworkInputOptions {
   /// Throw on zero-area faces (their normal is undefined). false: zero normal, as the published
   /// code.
   bool reject_degenerate = true;
+  /// The UV grid's square expansion (REFERENCE_MODEL.md 7 "Grid expand"); false for the ablation.
+  bool grid_expand = true;
 };
 
 struct NetworkInputs {
@@ -38,6 +40,12 @@ struct NetworkInputs {
   int64_t texture_height = 0;
   int64_t texture_width = 0;
   int32_t texture_material = kNone;  ///< the material whose image was used
+
+  // Not inputs of the published network; used by training (augmentation, the "Color" stage,
+  // area-weighted metrics).
+  std::vector<float> colors;     ///< [F,3] `texture` sampled at each face's UV centroid
+  std::vector<float> positions;  ///< [V,3] the normalised vertex positions
+  std::vector<float> areas;      ///< [F] face areas of the normalised mesh
 };
 
 /// Texture choice: the published code reads one image. texsal uses the image of the material that

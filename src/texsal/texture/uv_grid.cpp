@@ -4,7 +4,7 @@
 
 namespace texsal {
 
-std::vector<float> compute_uv_grids(const TexturedMesh& mesh) {
+std::vector<float> compute_uv_grids(const TexturedMesh& mesh, bool expand) {
   const int32_t nf = mesh.num_faces();
   std::vector<float> grid(static_cast<size_t>(nf) * kGridSize * kGridSize * 3, 0.f);
   for (int32_t f = 0; f < nf; ++f) {
@@ -18,23 +18,28 @@ std::vector<float> compute_uv_grids(const TexturedMesh& mesh) {
     const float x_lo = std::min({x[0], x[1], x[2]}), x_hi = std::max({x[0], x[1], x[2]});
     const float y_lo = std::min({y[0], y[1], y[2]}), y_hi = std::max({y[0], y[1], y[2]});
     const float w = x_hi - x_lo, h = y_hi - y_lo;
-    float x0, y0, s;
-    if (w <= h) {  // ties go here, as argmin of (w, h) picks index 0
+    float x0, y0, sx, sy;
+    if (!expand) {
+      x0 = x_lo;
+      y0 = y_lo;
+      sx = w;
+      sy = h;
+    } else if (w <= h) {  // ties go here, as argmin of (w, h) picks index 0
       x0 = x_lo - (h - w) / 2.f;
       y0 = y_lo;
-      s = h;
+      sx = sy = h;
     } else {
       x0 = x_lo;
       y0 = y_lo - (w - h) / 2.f;
-      s = w;
+      sx = sy = w;
     }
     float* out = grid.data() + static_cast<size_t>(f) * kGridSize * kGridSize * 3;
     for (int i = 0; i < kGridSize; ++i) {
-      const float xi = x0 + static_cast<float>(i) * s / 8.f;
+      const float xi = x0 + static_cast<float>(i) * sx / 8.f;
       for (int j = 0; j < kGridSize; ++j) {
         float* cell = out + (i * kGridSize + j) * 3;
         cell[0] = xi;
-        cell[1] = y0 + static_cast<float>(j) * s / 8.f;
+        cell[1] = y0 + static_cast<float>(j) * sy / 8.f;
         cell[2] = 0.f;
       }
     }

@@ -1,0 +1,114 @@
+#include "texsal/nn/network_config.h"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "texsal/mesh/error.h"
+
+namespace texsal::nn {
+
+bool NetworkConfig::is_published() const {
+  return stage == "texture" && spatial && shape && structural && aggregation && latent_code &&
+         bilinear && grid_expand && width == 1.0 && depth == 2 && num_kernel == 64;
+}
+
+int64_t NetworkConfig::channels(int64_t published) const {
+  return std::max<int64_t>(1, std::llround(static_cast<double>(published) * width));
+}
+
+void NetworkConfig::validate() const {
+  if (stage != "texture" && stage != "color" && stage != "geometry") {
+    throw InvalidInputError("stage '" + stage + "': use geometry, color or texture");
+  }
+  if (!shape && !structural) {
+    throw InvalidInputError(
+        "the network needs the shape or the structural features (the structural stream); keep "
+        "at least one of them");
+  }
+  if (!(width > 0 && width <= 4)) {
+    throw InvalidInputError("width multiplier " + std::to_string(width) + ": use (0, 4]");
+  }
+  if (depth < 1 || depth > 4) {
+    throw InvalidInputError("depth " + std::to_string(depth) + ": use 1 to 4 mesh convolutions");
+  }
+  if (num_kernel < 1) throw InvalidInputError("num_kernel must be at least 1");
+}
+
+std::string NetworkConfig::describe() const {
+  std::string out = stage, without;
+  auto add = [&](bool on, const char* name) {
+    if (!on) without += (without.empty() ? "" : ", ") + std::string(name);
+  };
+  add(spatial, "spatial");
+  add(shape, "shape");
+  add(structural, "structural");
+  add(aggregation, "aggregation");
+  if (stage == "texture") {
+    add(latent_code, "latent code");
+    add(grid_expand, "grid expand");
+  }
+  if (!without.empty()) out += " w/o " + without;
+  if (stage == "texture" && !bilinear) out += ", nearest sampling";
+  if (width != 1.0) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, ", width %g", width);
+    out += buf;
+  }
+  if (depth != 2) out += ", depth " + std::to_string(depth);
+  if (num_kernel != 64) out += ", " + std::to_string(num_kernel) + " kernels";
+  return out;
+}
+
+std::string NetworkConfig::to_json() const {
+  nlohmann::json j = {
+      {"stage", stage},           {"spatial", spatial},         {"shape", shape},
+      {"structural", structural}, {"aggregation", aggregation}, {"latent_code", latent_code},
+      {"bilinear", bilinear},     {"grid_expand", grid_expand}, {"width", width},
+      {"depth", depth},           {"num_kernel", num_kernel}};
+  return j.dump();
+}
+
+NetworkConfig NetworkConfig::from_json(const std::string& text, const std::string& context) {
+  NetworkConfig c;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(text);
+    if (!j.is_object()) throw InvalidInputError(context + ": the network record is not an object");
+    for (const auto& [key, value] : j.items()) {
+      if (key == "stage") {
+        c.stage = value.get<std::string>();
+      } else if (key == "spatial") {
+        c.spatial = value.get<bool>();
+      } else if (key == "shape") {
+        c.shape = value.get<bool>();
+      } else if (key == "structural") {
+        c.structural = value.get<bool>();
+      } else if (key == "aggregation") {
+        c.aggregation = value.get<bool>();
+      } else if (key == "latent_code") {
+        c.latent_code = value.get<bool>();
+      } else if (key == "bilinear") {
+        c.bilinear = value.get<bool>();
+      } else if (key == "grid_expand") {
+        c.grid_expand = value.get<bool>();
+      } else if (key == "width") {
+        c.width = value.get<double>();
+      } else if (key == "depth") {
+        c.depth = value.get<int>();
+      } else if (key == "num_kernel") {
+        c.num_kernel = value.get<int>();
+      } else {
+        throw InvalidInputError(context + ": unknown network setting '" + key + "'");
+      }
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InvalidInputError(context + ": bad network record (" + e.what() + ")");
+  }
+  try {
+    c.validate();
+  } catch (const InvalidInputError& e) {
+    throw InvalidInputError(context + ": " + e.what());
+  }
+  return c;
+}
+
+}  // namespace texsal::nn

@@ -1,0 +1,710 @@
+#include "texsal/nn/trainer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "texsal/mesh/atomic_file.h"
+#include "texsal/mesh/error.h"
+#include "texsal/nn/checkpoint.h"
+#include "texsal/nn/network.h"
+#include "texsal/nn/training_data.h"
+#include "texsal/saliency/face_values.h"
+
+namespace fs = std::filesystem;
+
+namespace texsal::nn {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr float kImageNetMean[3] = {0.485f, 0.456f, 0.406f};
+constexpr float kImageNetStd[3] = {0.229f, 0.224f, 0.225f};
+// The published KLD's eps: sys.float_info.epsilon, in float32 arithmetic.
+constexpr double kKldEps = 2.220446049250313e-16;
+
+// A seeded generator per (seed, purpose, epoch): the batches and rotations of an epoch do not
+// depend on earlier epochs, so a resumed run draws exactly what the uninterrupted one drew.
+std::mt19937_64 rng_for(uint64_t seed, uint64_t purpose, uint64_t epoch) {
+  std::seed_seq seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
+                    static_cast<uint32_t>(purpose), static_cast<uint32_t>(epoch)};
+  return std::mt19937_64(seq);
+}
+
+// p <- p R (row vectors, pytorch3d's convention), R = Rz Ry Rx with uniform Euler angles.
+std::array<float, 9> random_rotation(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0.0, 2 * kPi);
+  const double x = u(rng), y = u(rng), z = u(rng);
+  const double cx = std::cos(x), sx = std::sin(x), cy = std::cos(y), sy = std::sin(y),
+               cz = std::cos(z), sz = std::sin(z);
+  const double rx[9] = {1, 0, 0, 0, cx, -sx, 0, sx, cx};
+  const double ry[9] = {cy, 0, sy, 0, 1, 0, -sy, 0, cy};
+  const double rz[9] = {cz, -sz, 0, sz, cz, 0, 0, 0, 1};
+  double ryx[9], r[9];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      ryx[i * 3 + j] = 0;
+      for (int k = 0; k < 3; ++k) ryx[i * 3 + j] += ry[i * 3 + k] * rx[k * 3 + j];
+    }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      r[i * 3 + j] = 0;
+      for (int k = 0; k < 3; ++k) r[i * 3 + j] += rz[i * 3 + k] * ryx[k * 3 + j];
+    }
+  std::array<float, 9> out;
+  for (int i = 0; i < 9; ++i) out[i] = static_cast<float>(r[i]);
+  return out;
+}
+
+// Row vector v (3 floats) times R.
+void rotate_row(const float* v, const std::array<float, 9>& r, float* out) {
+  for (int j = 0; j < 3; ++j) out[j] = v[0] * r[j] + v[1] * r[3 + j] + v[2] * r[6 + j];
+}
+
+struct Geometry {
+  std::vector<float> centers, normals, corners;
+};
+
+// The per-face geometry of the rotated mesh, renormalised as the published dataset does after its
+// rotation (bounding-box centre to the origin, farthest vertex at radius 1). Rotating the
+// normalised mesh and normalising again gives the same result as rotating the raw one.
+Geometry rotated_geometry(const NetworkInputs& in, const std::array<float, 9>& r) {
+  const size_t f = static_cast<size_t>(in.num_faces), v = in.positions.size() / 3;
+  std::vector<float> p(in.positions.size());
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (size_t i = 0; i < v; ++i) {
+    rotate_row(&in.positions[3 * i], r, &p[3 * i]);
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], static_cast<double>(p[3 * i + k]));
+      hi[k] = std::max(hi[k], static_cast<double>(p[3 * i + k]));
+    }
+  }
+  double c[3], r2 = 0;
+  for (int k = 0; k < 3; ++k) c[k] = (lo[k] + hi[k]) / 2;
+  for (size_t i = 0; i < v; ++i) {
+    double d = 0;
+    for (int k = 0; k < 3; ++k) d += (p[3 * i + k] - c[k]) * (p[3 * i + k] - c[k]);
+    r2 = std::max(r2, d);
+  }
+  const double inv = r2 > 0 ? 1.0 / std::sqrt(r2) : 1.0;
+  Geometry g;
+  g.centers.resize(3 * f);
+  g.normals.resize(3 * f);
+  g.corners.resize(9 * f);
+  for (size_t i = 0; i < f; ++i) {
+    float t[3];
+    rotate_row(&in.centers[3 * i], r, t);
+    for (int k = 0; k < 3; ++k) g.centers[3 * i + k] = static_cast<float>((t[k] - c[k]) * inv);
+    rotate_row(&in.normals[3 * i], r, &g.normals[3 * i]);
+    for (int q = 0; q < 3; ++q) {
+      rotate_row(&in.corners[9 * i + 3 * q], r, t);
+      for (int k = 0; k < 3; ++k) g.corners[9 * i + 3 * q + k] = static_cast<float>(t[k] * inv);
+    }
+  }
+  return g;
+}
+
+torch::Tensor from_vector(const std::vector<float>& v, c10::IntArrayRef shape) {
+  return torch::from_blob(const_cast<float*>(v.data()), shape, torch::kFloat32).clone();
+}
+
+// One packed batch (NetInputs::segments) of samples; rotations when `rng` is given.
+NetInputs make_batch(const std::vector<const TrainingSample*>& samples, const NetworkConfig& net,
+                     bool normalize_texture, std::mt19937_64* rng, torch::Tensor* target) {
+  std::vector<torch::Tensor> centers, normals, corners, neighbors, r1, r2, r3, grids, colors,
+      targets;
+  NetInputs x;
+  int64_t offset = 0;
+  const torch::Tensor mean = torch::tensor({kImageNetMean[0], kImageNetMean[1], kImageNetMean[2]});
+  const torch::Tensor stdev = torch::tensor({kImageNetStd[0], kImageNetStd[1], kImageNetStd[2]});
+  for (const TrainingSample* s : samples) {
+    const NetworkInputs& in = s->inputs;
+    const int64_t f = in.num_faces;
+    if (rng) {
+      const Geometry g = rotated_geometry(in, random_rotation(*rng));
+      centers.push_back(from_vector(g.centers, {f, 3}));
+      normals.push_back(from_vector(g.normals, {f, 3}));
+      corners.push_back(from_vector(g.corners, {f, 9}));
+    } else {
+      centers.push_back(from_vector(in.centers, {f, 3}));
+      normals.push_back(from_vector(in.normals, {f, 3}));
+      corners.push_back(from_vector(in.corners, {f, 9}));
+    }
+    auto idx = [&](const std::vector<int64_t>& v, int64_t k) {
+      return torch::from_blob(const_cast<int64_t*>(v.data()), {f, k}, torch::kInt64) + offset;
+    };
+    neighbors.push_back(idx(in.neighbors, 3));
+    r1.push_back(idx(in.ring_1, 3));
+    r2.push_back(idx(in.ring_2, 6));
+    r3.push_back(idx(in.ring_3, 12));
+    if (net.stage == "texture") {
+      grids.push_back(from_vector(in.uv_grid, {f, 9, 9, 3}));
+      torch::Tensor t = from_vector(in.texture, {1, 3, in.texture_height, in.texture_width});
+      if (normalize_texture) t = (t - mean.reshape({1, 3, 1, 1})) / stdev.reshape({1, 3, 1, 1});
+      x.textures.push_back(t);
+    }
+    if (net.stage == "color") {
+      torch::Tensor c = from_vector(in.colors, {f, 3});
+      if (normalize_texture) c = (c - mean.reshape({1, 3})) / stdev.reshape({1, 3});
+      colors.push_back(c);
+    }
+    if (target) targets.push_back(from_vector(s->target, {f}));
+    x.segments.push_back(f);
+    offset += f;
+  }
+  x.centers = torch::cat(centers).t().unsqueeze(0).contiguous();
+  x.normals = torch::cat(normals).t().unsqueeze(0).contiguous();
+  x.corners = torch::cat(corners).t().unsqueeze(0).contiguous();
+  x.neighbors = torch::cat(neighbors).unsqueeze(0);
+  x.ring_1 = torch::cat(r1).unsqueeze(0);
+  x.ring_2 = torch::cat(r2).unsqueeze(0);
+  x.ring_3 = torch::cat(r3).unsqueeze(0);
+  if (!grids.empty()) x.uv_grid = torch::cat(grids).unsqueeze(0);
+  if (!colors.empty()) x.colors = torch::cat(colors).t().unsqueeze(0).contiguous();
+  if (target) *target = torch::cat(targets).unsqueeze(0);
+  return x;
+}
+
+struct Loss {
+  torch::Tensor total, l1, kld;
+};
+
+// L1 over all faces of the batch (the published mean over B x F) + w x the batch mean of the
+// per-mesh KLD (REFERENCE_MODEL.md section 5), float32 as the published code.
+Loss compute_loss(const torch::Tensor& pred, const torch::Tensor& target,
+                  const std::vector<int64_t>& segments, double kld_weight) {
+  Loss l;
+  l.l1 = (pred - target).abs().mean();
+  const std::vector<torch::Tensor> ps = pred.split_with_sizes(segments, 1);
+  const std::vector<torch::Tensor> gs = target.split_with_sizes(segments, 1);
+  torch::Tensor kld = torch::zeros({}, pred.options());
+  for (size_t i = 0; i < ps.size(); ++i) {
+    const torch::Tensor p = ps[i] / ps[i].sum();
+    const torch::Tensor g = gs[i] / gs[i].sum();
+    kld = kld + (g * torch::log(kKldEps + g / (p + kKldEps))).sum();
+  }
+  l.kld = kld / static_cast<double>(ps.size());
+  l.total = kld_weight != 0 ? l.l1 + kld_weight * l.kld : l.l1;
+  return l;
+}
+
+// ---- samples --------------------------------------------------------------------------------
+
+// The samples of a run. Kept in memory while they fit in `budget` bytes, reloaded from the
+// preprocessing cache otherwise.
+class SampleStore {
+ public:
+  SampleStore(const SampleCache* cache, size_t budget) : cache_(cache), budget_(budget) {}
+  void add(const DatasetItem& item, TrainingSample sample) {
+    const size_t bytes = sample_bytes(sample);
+    items_.push_back(item);
+    if (used_ + bytes <= budget_) {
+      used_ += bytes;
+      resident_.push_back(std::make_shared<TrainingSample>(std::move(sample)));
+    } else {
+      resident_.push_back(nullptr);
+    }
+  }
+  std::shared_ptr<const TrainingSample> get(size_t i) const {
+    if (resident_[i]) return resident_[i];
+    return std::make_shared<TrainingSample>(cache_->load(items_[i]));
+  }
+  size_t size() const { return items_.size(); }
+  const DatasetItem& item(size_t i) const { return items_[i]; }
+
+ private:
+  static size_t sample_bytes(const TrainingSample& s) {
+    const NetworkInputs& in = s.inputs;
+    return 4 * (in.centers.size() + in.normals.size() + in.corners.size() + in.uv_grid.size() +
+                in.texture.size() + in.colors.size() + in.positions.size() + in.areas.size() +
+                s.target.size() + s.fixations.size()) +
+           8 * (in.neighbors.size() + in.ring_1.size() + in.ring_2.size() + in.ring_3.size());
+  }
+  const SampleCache* cache_;
+  size_t budget_, used_ = 0;
+  std::vector<DatasetItem> items_;
+  std::vector<std::shared_ptr<TrainingSample>> resident_;
+};
+
+// ---- files ------------------------------------------------------------------------------------
+
+std::string checkpoint_record(const TrainOptions& o, int epoch) {
+  nlohmann::json j;
+  j["format"] = "texsal-checkpoint";
+  j["version"] = 1;
+  j["stage"] = o.network.stage;
+  j["network"] = nlohmann::json::parse(o.network.to_json());
+  j["imagenet_normalize"] = o.texture_normalization == "imagenet";
+  j["texture_normalization_at_training"] = o.texture_normalization != "none";
+  j["texture_size"] = o.texture_size;
+  j["epoch"] = epoch;
+  return j.dump(2);
+}
+
+void save_model(const TexMeshSaliencyNet& net, const TrainOptions& o, int epoch,
+                const std::string& path) {
+  StateDict dict = state_dict_of(net, "module.");
+  dict.extra_records["texsal.json"] = checkpoint_record(o, epoch);
+  ensure_parent_directory(path);
+  write_torch_state_dict(path, dict);
+}
+
+// Everything that must be equal for --resume to continue the same run.
+std::string fingerprint(const TrainOptions& o) {
+  nlohmann::json j;
+  j["network"] = nlohmann::json::parse(o.network.to_json());
+  j["epochs"] = o.epochs;
+  j["lr"] = o.lr;
+  j["weight_decay"] = o.weight_decay;
+  j["schedule"] = o.schedule;
+  j["cosine_t_max"] = o.cosine_t_max;
+  j["step_size"] = o.step_size;
+  j["step_gamma"] = o.step_gamma;
+  j["batch_size"] = o.batch_size;
+  j["kld_weight"] = o.kld_weight;
+  j["augment_rotation"] = o.augment_rotation;
+  j["texture_normalization"] = o.texture_normalization;
+  j["texture_size"] = o.texture_size;
+  j["validation_fraction"] = o.validation_fraction;
+  j["seed"] = o.seed;
+  j["max_steps_per_epoch"] = o.max_steps_per_epoch;
+  return j.dump();
+}
+
+nlohmann::json epoch_json(const EpochRecord& r) {
+  nlohmann::json j = {{"epoch", r.epoch},
+                      {"lr", r.lr},
+                      {"train_loss", r.train_loss},
+                      {"train_l1", r.train_l1},
+                      {"train_kld", r.train_kld},
+                      {"seconds", r.seconds},
+                      {"best", r.best}};
+  if (r.has_validation) {
+    j["val_cc"] = r.val_cc;
+    j["val_sim"] = r.val_sim;
+    j["val_kld"] = r.val_kld;
+    j["val_se"] = r.val_se;
+  }
+  return j;
+}
+
+EpochRecord epoch_from_json(const nlohmann::json& j) {
+  EpochRecord r;
+  r.epoch = j.at("epoch").get<int>();
+  r.lr = j.at("lr").get<double>();
+  r.train_loss = j.at("train_loss").get<double>();
+  r.train_l1 = j.at("train_l1").get<double>();
+  r.train_kld = j.at("train_kld").get<double>();
+  r.seconds = j.at("seconds").get<double>();
+  r.best = j.at("best").get<bool>();
+  r.has_validation = j.contains("val_se");
+  if (r.has_validation) {
+    r.val_cc = j["val_cc"].get<double>();
+    r.val_sim = j["val_sim"].get<double>();
+    r.val_kld = j["val_kld"].get<double>();
+    r.val_se = j["val_se"].get<double>();
+  }
+  return r;
+}
+
+void write_history(const std::string& path, const std::vector<EpochRecord>& history) {
+  std::string text;
+  for (const EpochRecord& r : history) text += epoch_json(r).dump() + "\n";
+  write_file_atomic(path, text);
+}
+
+// ---- the run ----------------------------------------------------------------------------------
+
+struct Run {
+  const TrainOptions& o;
+  const TrainCallbacks& cb;
+  torch::Device device{torch::kCPU};
+  TexMeshSaliencyNet net{nullptr};
+  std::unique_ptr<torch::optim::AdamW> optimizer;
+
+  void warn(const std::string& m) const {
+    if (cb.warn) cb.warn(m);
+  }
+
+  std::vector<float> predict(const TrainingSample& s) {
+    torch::NoGradGuard no_grad;
+    net->eval();
+    NetInputs x =
+        make_batch({&s}, o.network, o.texture_normalization == "imagenet", nullptr, nullptr);
+    if (!device.is_cpu()) x = x.to(device);
+    const torch::Tensor out = net->forward(x).reshape({-1}).to(torch::kCPU).contiguous();
+    return std::vector<float>(out.data_ptr<float>(), out.data_ptr<float>() + out.numel());
+  }
+
+  EvaluationSummary evaluate(const SampleStore& store, const std::vector<size_t>& ids,
+                             const std::string& label, std::vector<std::vector<float>>* preds) {
+    std::vector<MeshEvaluation> meshes;
+    EvaluationOptions eo;
+    eo.seed = o.seed;
+    for (size_t i : ids) {
+      const auto s = store.get(i);
+      std::vector<float> p = predict(*s);
+      meshes.push_back(evaluate_mesh(s->name, p, s->target, s->fixations, s->inputs.areas, eo));
+      if (preds) preds->push_back(std::move(p));
+    }
+    return summarize(std::move(meshes), label);
+  }
+};
+
+}  // namespace
+
+double learning_rate(const TrainOptions& o, int epoch) {
+  if (o.schedule == "step") {
+    return o.lr * std::pow(o.step_gamma, (epoch - 1) / std::max(1, o.step_size));
+  }
+  return 0.5 * o.lr * (1 + std::cos(kPi * (epoch - 1) / o.cosine_t_max));
+}
+
+TrainResult train(const TrainOptions& o, const TrainCallbacks& cb) {
+  o.network.validate();
+  if (o.schedule != "cosine" && o.schedule != "step") {
+    throw InvalidInputError("schedule '" + o.schedule + "': use cosine or step");
+  }
+  if (o.texture_normalization != "imagenet" && o.texture_normalization != "published" &&
+      o.texture_normalization != "none") {
+    throw InvalidInputError("texture normalisation '" + o.texture_normalization +
+                            "': use imagenet, published or none");
+  }
+  if (o.epochs < 1 || o.batch_size < 1) {
+    throw InvalidInputError("epochs and batch size must be at least 1");
+  }
+  if (o.run_dir.empty()) throw InvalidInputError("train: give an output folder (-o RUNDIR)");
+  const fs::path run(o.run_dir);
+  const fs::path state_file = run / "state" / "trainer.json";
+  if (!o.resume && fs::exists(state_file)) {
+    throw InvalidInputError(o.run_dir +
+                            ": holds a training run already; continue it with --resume or choose "
+                            "another -o folder");
+  }
+
+  Run r{o, cb};
+  try {
+    r.device = torch::Device(o.device);
+  } catch (const c10::Error&) {
+    throw InvalidInputError("--device '" + o.device + "': use cpu, cuda or cuda:N");
+  }
+  if (r.device.is_cuda() && !torch::cuda::is_available()) {
+    throw Error("--device " + o.device +
+                ": this LibTorch build has no CUDA (Debian's libtorch is CPU-only); build texsal "
+                "against upstream LibTorch with CUDA (-DCMAKE_PREFIX_PATH=<libtorch>)");
+  }
+  torch::set_num_threads(o.threads > 0
+                             ? o.threads
+                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+
+  // Dataset: every mesh loaded and checked before the first step.
+  const Dataset dataset = read_dataset(o.dataset_root, o.dataset);
+  NetworkInputOptions iopt;
+  iopt.texture_size = o.texture_size;
+  iopt.imagenet_normalize = false;  // applied per batch (train-only in the published mode)
+  iopt.reject_degenerate = !o.allow_degenerate;
+  iopt.grid_expand = o.network.grid_expand;
+  const SampleCache cache(o.cache_dir.empty() ? (run / "cache").string() : o.cache_dir, iopt);
+  SampleStore store(&cache, size_t{6} << 30);
+  TrainResult result;
+  std::vector<size_t> train_ids, val_ids, test_ids;
+  {
+    struct Part {
+      const std::vector<DatasetItem>* items;
+      std::vector<size_t>* ids;
+    };
+    const Part parts[3] = {
+        {&dataset.train, &train_ids}, {&dataset.validation, &val_ids}, {&dataset.test, &test_ids}};
+    const int total =
+        static_cast<int>(dataset.train.size() + dataset.validation.size() + dataset.test.size());
+    int done = 0;
+    std::vector<std::string> errors, bad_names;
+    for (const Part& part : parts) {
+      for (const DatasetItem& item : *part.items) {
+        bool cached = false;
+        try {
+          TrainingSample s = cache.load(item, &cached);
+          if (o.network.stage == "texture" && s.inputs.texture_material == kNone) {
+            throw InvalidInputError(item.mesh_path +
+                                    ": has no base-colour texture; the texture stage needs one "
+                                    "(train the geometry stage, or leave the mesh out)");
+          }
+          part.ids->push_back(store.size());
+          store.add(item, std::move(s));
+        } catch (const Error& e) {
+          errors.push_back(e.what());
+          bad_names.push_back(item.name);
+        }
+        if (cb.preprocess) cb.preprocess(++done, total, item.name, cached);
+      }
+    }
+    if (!errors.empty()) {
+      if (!o.skip_bad) {
+        std::string msg = errors.front();
+        if (errors.size() > 1) {
+          msg += " (and " + std::to_string(errors.size() - 1) + " more bad meshes:";
+          for (size_t k = 1; k < bad_names.size(); ++k) msg += " " + bad_names[k];
+          msg += ")";
+        }
+        throw InvalidInputError(msg + "; nothing was trained (--skip-bad trains on the rest)");
+      }
+      for (const std::string& e : errors) r.warn("skipped: " + e);
+      result.skipped = errors;
+    }
+  }
+  if (train_ids.empty()) {
+    throw InvalidInputError(o.dataset_root + ": no usable training meshes");
+  }
+  if (val_ids.empty() && o.validation_fraction > 0 && train_ids.size() >= 2) {
+    // A seeded choice of validation meshes out of the training split (never the test split).
+    std::vector<size_t> order(train_ids.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::mt19937_64 rng = rng_for(o.seed, 1, 0);
+    std::shuffle(order.begin(), order.end(), rng);
+    const size_t n = std::clamp<size_t>(
+        static_cast<size_t>(std::lround(o.validation_fraction * train_ids.size())), 1,
+        train_ids.size() - 1);
+    std::vector<bool> is_val(train_ids.size(), false);
+    for (size_t k = 0; k < n; ++k) is_val[order[k]] = true;
+    std::vector<size_t> keep;
+    for (size_t k = 0; k < train_ids.size(); ++k) {
+      (is_val[k] ? val_ids : keep).push_back(train_ids[k]);
+    }
+    train_ids = keep;
+  }
+  if (val_ids.empty()) {
+    r.warn("no validation meshes: the last epoch's model is kept as the best");
+  }
+  result.train_meshes = static_cast<int>(train_ids.size());
+  result.validation_meshes = static_cast<int>(val_ids.size());
+  result.test_meshes = static_cast<int>(test_ids.size());
+
+  // Model and optimiser.
+  torch::manual_seed(o.seed);
+  r.net = TexMeshSaliencyNet(o.network);
+  init_published(r.net);
+  r.net->to(r.device);
+  r.optimizer = std::make_unique<torch::optim::AdamW>(
+      r.net->parameters(),
+      torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay).betas({0.9, 0.999}).eps(1e-8));
+
+  int first_epoch = 1, best_epoch = 0;
+  double best_se = std::numeric_limits<double>::infinity();
+  std::vector<EpochRecord> history;
+  if (o.resume && fs::exists(state_file)) {
+    nlohmann::json st;
+    try {
+      st = nlohmann::json::parse(
+          std::string(reinterpret_cast<const char*>(read_file_bytes(state_file.string()).data()),
+                      fs::file_size(state_file)));
+    } catch (const nlohmann::json::exception& e) {
+      throw InvalidInputError(state_file.string() + ": unreadable (" + e.what() +
+                              "); start a new run in another folder");
+    }
+    if (st.value("fingerprint", std::string()) != fingerprint(o)) {
+      throw InvalidInputError(o.run_dir +
+                              ": was trained with other options (network, schedule, batch, seed, "
+                              "...); resume with the same options or start a new run");
+    }
+    const int epoch = st.at("epoch").get<int>();
+    const fs::path dir = run / "state" / st.at("dir").get<std::string>();
+    load_state_dict(r.net, read_torch_state_dict((dir / "model.pt").string()),
+                    (dir / "model.pt").string());
+    torch::serialize::InputArchive archive;
+    archive.load_from((dir / "optimizer.pt").string(), r.device);
+    r.optimizer->load(archive);
+    best_epoch = st.at("best_epoch").get<int>();
+    best_se = st.at("best_se").get<double>();
+    std::ifstream log(run / "metrics.jsonl");
+    std::string line;
+    while (std::getline(log, line)) {
+      if (line.empty()) continue;
+      EpochRecord rec = epoch_from_json(nlohmann::json::parse(line));
+      if (rec.epoch <= epoch) history.push_back(rec);
+    }
+    first_epoch = epoch + 1;
+  }
+  result.first_epoch = first_epoch;
+  ensure_directory(o.run_dir);
+
+  const bool normalize_train = o.texture_normalization != "none";
+  const size_t batch = static_cast<size_t>(o.batch_size);
+  for (int epoch = first_epoch; epoch <= o.epochs; ++epoch) {
+    const auto start = Clock::now();
+    const double lr = learning_rate(o, epoch);
+    for (auto& group : r.optimizer->param_groups()) {
+      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+    }
+    std::vector<size_t> order = train_ids;
+    std::mt19937_64 shuffle_rng = rng_for(o.seed, 2, static_cast<uint64_t>(epoch));
+    std::shuffle(order.begin(), order.end(), shuffle_rng);
+    std::mt19937_64 rotation_rng = rng_for(o.seed, 3, static_cast<uint64_t>(epoch));
+    int steps = static_cast<int>((order.size() + batch - 1) / batch);
+    if (o.max_steps_per_epoch > 0) steps = std::min(steps, o.max_steps_per_epoch);
+    double sum_loss = 0, sum_l1 = 0, sum_kld = 0;
+    r.net->train();
+    for (int step = 0; step < steps; ++step) {
+      std::vector<std::shared_ptr<const TrainingSample>> held;
+      std::vector<const TrainingSample*> samples;
+      for (size_t k = step * batch; k < std::min(order.size(), (step + 1) * batch); ++k) {
+        held.push_back(store.get(order[k]));
+        samples.push_back(held.back().get());
+      }
+      torch::Tensor target;
+      NetInputs x = make_batch(samples, o.network, normalize_train,
+                               o.augment_rotation ? &rotation_rng : nullptr, &target);
+      if (!r.device.is_cpu()) {
+        x = x.to(r.device);
+        target = target.to(r.device);
+      }
+      r.optimizer->zero_grad();
+      const torch::Tensor pred = r.net->forward(x);
+      const Loss loss = compute_loss(pred, target, x.segments, o.kld_weight);
+      loss.total.backward();
+      r.optimizer->step();
+      const double lv = loss.total.item<double>();
+      if (!std::isfinite(lv)) {
+        throw Error("epoch " + std::to_string(epoch) + " step " + std::to_string(step + 1) +
+                    ": the loss is not finite; lower the learning rate (--lr)");
+      }
+      sum_loss += lv;
+      sum_l1 += loss.l1.item<double>();
+      sum_kld += loss.kld.item<double>();
+      if (cb.step) cb.step(epoch, step + 1, steps, lv);
+    }
+    EpochRecord rec;
+    rec.epoch = epoch;
+    rec.lr = lr;
+    rec.train_loss = sum_loss / steps;
+    rec.train_l1 = sum_l1 / steps;
+    rec.train_kld = sum_kld / steps;
+    bool improved = val_ids.empty();
+    if (!val_ids.empty()) {
+      const EvaluationSummary v = r.evaluate(store, val_ids, "validation", nullptr);
+      rec.has_validation = true;
+      rec.val_cc = v.mean.cc.value;
+      rec.val_sim = v.mean.sim.value;
+      rec.val_kld = v.mean.kld.value;
+      rec.val_se = v.mean.se_pooled;
+      improved = rec.val_se < best_se;
+    }
+    if (improved) {
+      best_se = rec.has_validation ? rec.val_se : best_se;
+      best_epoch = epoch;
+      rec.best = true;
+      save_model(r.net, o, epoch, (run / "best.pt").string());
+    }
+    rec.seconds = seconds_since(start);
+    history.push_back(rec);
+    save_model(r.net, o, epoch, (run / "last.pt").string());
+    if (o.checkpoint_every > 0 && epoch % o.checkpoint_every == 0) {
+      char name[32];
+      std::snprintf(name, sizeof name, "epoch_%04d.pt", epoch);
+      save_model(r.net, o, epoch, (run / "checkpoints" / name).string());
+    }
+    // Resume state: a new folder per epoch, then the pointer to it (atomic), then the old one
+    // goes. A kill at any point leaves a consistent state.
+    {
+      const std::string dir_name = "epoch_" + std::to_string(epoch);
+      const fs::path dir = run / "state" / dir_name;
+      ensure_directory(dir.string());
+      save_model(r.net, o, epoch, (dir / "model.pt").string());
+      torch::serialize::OutputArchive archive;
+      r.optimizer->save(archive);
+      const std::string tmp = (dir / "optimizer.pt.tmp").string();
+      archive.save_to(tmp);
+      fs::rename(tmp, dir / "optimizer.pt");
+      write_history((run / "metrics.jsonl").string(), history);
+      nlohmann::json st = {{"epoch", epoch},
+                           {"dir", dir_name},
+                           {"best_epoch", best_epoch},
+                           {"best_se", best_se},
+                           {"fingerprint", fingerprint(o)}};
+      write_file_atomic(state_file.string(), st.dump(2));
+      for (const auto& e : fs::directory_iterator(run / "state")) {
+        if (e.is_directory() && e.path().filename() != dir_name) fs::remove_all(e.path());
+      }
+    }
+    if (cb.epoch) cb.epoch(rec);
+  }
+  result.history = history;
+  result.epochs = o.epochs;
+  result.best_epoch = best_epoch;
+  result.best_checkpoint = (run / "best.pt").string();
+
+  // The best model on the test split.
+  load_state_dict(r.net, read_torch_state_dict(result.best_checkpoint), result.best_checkpoint);
+  const std::string label = o.label.empty() ? o.network.describe() : o.label;
+  nlohmann::json results;
+  results["label"] = label;
+  results["network"] = nlohmann::json::parse(o.network.to_json());
+  results["best_epoch"] = best_epoch;
+  results["train_meshes"] = result.train_meshes;
+  results["validation_meshes"] = result.validation_meshes;
+  results["test_meshes"] = result.test_meshes;
+  results["skipped"] = result.skipped;
+  if (!test_ids.empty()) {
+    std::vector<std::vector<float>> preds;
+    result.test = r.evaluate(store, test_ids, label, &preds);
+    ensure_directory((run / "test_predictions").string());
+    for (size_t k = 0; k < test_ids.size(); ++k) {
+      write_face_values(
+          (run / "test_predictions" / (store.item(test_ids[k]).name + ".csv")).string(), preds[k]);
+    }
+    results["test"] = evaluation_json(result.test);
+    write_file_atomic((run / "results.md").string(), markdown_table({result.test}) + "\n");
+  } else {
+    r.warn("no test meshes: nothing to evaluate");
+  }
+  write_file_atomic((run / "results.json").string(), results.dump(2) + "\n");
+  return result;
+}
+
+StepTimings time_training_step(const NetworkInputs& inputs, const std::vector<float>& target,
+                               const NetworkConfig& network, int repeats, int threads) {
+  torch::set_num_threads(
+      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  torch::manual_seed(0);
+  TexMeshSaliencyNet net(network);
+  init_published(net);
+  net->train();
+  torch::optim::AdamW opt(net->parameters(), torch::optim::AdamWOptions(1e-3).weight_decay(5e-4));
+  TrainingSample s;
+  s.inputs = inputs;
+  s.target = target;
+  StepTimings t;
+  for (int k = 0; k <= repeats; ++k) {
+    std::mt19937_64 rng(k);
+    auto start = Clock::now();
+    torch::Tensor tgt;
+    const NetInputs x = make_batch({&s}, network, true, &rng, &tgt);
+    opt.zero_grad();
+    const torch::Tensor pred = net->forward(x);
+    const Loss loss = compute_loss(pred, tgt, x.segments, 0.2);
+    t.forward = seconds_since(start);
+    auto b = Clock::now();
+    loss.total.backward();
+    t.backward = seconds_since(b);
+    b = Clock::now();
+    opt.step();
+    t.optimizer = seconds_since(b);
+    if (k > 0) t.steps.push_back(seconds_since(start));
+  }
+  return t;
+}
+
+}  // namespace texsal::nn
