@@ -1,7 +1,7 @@
 find_package(benchmark QUIET)
 file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp")
 # Benches of modules that are not built (no LibTorch, skipped modules) are left out.
-set(_bench_modules "network:nn" "gaze:gaze" "simplify:simplify")
+set(_bench_modules "network:nn" "train:nn" "gaze:gaze" "simplify:simplify")
 foreach(pair ${_bench_modules})
   string(REPLACE ":" ";" pair "${pair}")
   list(GET pair 0 bench)
@@ -22,9 +22,11 @@ foreach(src ${bench_sources})
 endforeach()
 
 # The network bench measures inference as the texsal binary runs it: with tcmalloc (DESIGN.md).
-if(TARGET network_bench AND TEXSAL_TCMALLOC)
-  target_link_libraries(network_bench PRIVATE "${TEXSAL_TCMALLOC}")
-endif()
+foreach(torch_bench network_bench train_bench)
+  if(TARGET ${torch_bench} AND TEXSAL_TCMALLOC)
+    target_link_libraries(${torch_bench} PRIVATE "${TEXSAL_TCMALLOC}")
+  endif()
+endforeach()
 
 # Peers measured beside texsal (bench only, never a dependency of the library).
 find_package(meshoptimizer QUIET)

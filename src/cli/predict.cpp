@@ -146,18 +146,21 @@ void run_predict(const PredictArgs& a) {
     t0 = Clock::now();
     const TexturedMesh mesh = load_mesh(path);
     const double load = since(t0);
-    if (!mesh.has_uvs()) {
-      throw InvalidInputError(path +
-                              ": has no texture coordinates; the published network needs a "
-                              "textured mesh (UVs and a base-colour texture)");
+    const bool needs_texture = predictor.info().network.stage != "geometry";
+    if (needs_texture && !mesh.has_uvs()) {
+      throw InvalidInputError(path + ": has no texture coordinates; the " +
+                              predictor.info().network.stage +
+                              " stage needs a textured mesh (UVs and a base-colour texture); a "
+                              "geometry-stage checkpoint (texsal train --stage geometry) does not");
     }
     t0 = Clock::now();
     const Topology topo = build_topology(mesh);
     const NetworkInputs in = prepare_network_inputs(mesh, topo, iopt);
     const double preprocess = since(t0);
-    if (in.texture_material == kNone) {
-      throw InvalidInputError(path +
-                              ": has no base-colour texture; the published network needs one");
+    if (needs_texture && in.texture_material == kNone) {
+      throw InvalidInputError(path + ": has no base-colour texture; the " +
+                              predictor.info().network.stage +
+                              " stage needs one (a geometry-stage checkpoint does not)");
     }
     if (!topo.is_closed_manifold()) {
       progress.warn(path + " is not a closed 2-manifold (" +

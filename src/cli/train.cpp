@@ -338,6 +338,8 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--label", o.label, "Row label of the results table");
   cmd->add_option("--device", o.device, "cpu, cuda or cuda:N")->capture_default_str();
   cmd->add_option("--threads", o.threads, "Threads (0 = all cores)");
+  cmd->add_option("--gpus", o.gpus, "CUDA devices for data parallelism (with --device cuda)")
+      ->check(CLI::Range(1, 64));
   cmd->add_flag("--skip-bad", o.skip_bad, "Leave out meshes that fail to load or lack a map");
   cmd->add_flag("--allow-degenerate", o.allow_degenerate, "Accept zero-area faces");
   cmd->add_option("--max-steps", o.max_steps_per_epoch, "Steps per epoch at most (smoke runs)");

@@ -219,6 +219,19 @@ TEST(Train, StagesAndAblationsTrainAndPredict) {
     const std::vector<float> b = read_face_values(run + "/test_predictions/mesh3.csv");
     ASSERT_EQ(a.size(), b.size()) << flags;
     for (size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a[i], b[i], 2e-6) << flags << " " << i;
+    if (flags == "--stage geometry" || flags == "--stage color") {
+      // A mesh without UVs or texture: the geometry stage predicts it, the others refuse it.
+      save_mesh(test::icosphere(2), run + "/plain.obj");
+      const test::RunResult g = test::run_texsal("predict '" + run + "/plain.obj' --weights '" +
+                                                 run + "/best.pt' -o '" + run + "/plain.csv'");
+      if (flags == "--stage geometry") {
+        ASSERT_EQ(g.exit_code, 0) << g.err;
+        EXPECT_EQ(read_face_values(run + "/plain.csv").size(), 320u);
+      } else {
+        EXPECT_EQ(g.exit_code, 1);
+        EXPECT_NE(g.err.find("geometry-stage checkpoint"), std::string::npos) << g.err;
+      }
+    }
   }
 }
 

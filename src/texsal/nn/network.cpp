@@ -169,7 +169,11 @@ torch::Tensor sample_patches(const torch::Tensor& latent, const torch::Tensor& u
 
 torch::Tensor FaceTexDescriptorImpl::patch_features(const torch::Tensor& patches) {
   const int64_t b = patches.size(0), c = patches.size(1), f = patches.size(2);
-  const torch::Tensor p = patches.transpose(1, 2).reshape({b * f, c, 9, 9});
+  // Channels-last: oneDNN runs these tiny 9x9 convolutions (and BatchNorm and the pools) about
+  // twice as fast as in NCHW, forward and backward (bench/train_bench.cpp).
+  const torch::Tensor p = patches.transpose(1, 2)
+                              .reshape({b * f, c, 9, 9})
+                              .contiguous(torch::MemoryFormat::ChannelsLast);
   const torch::Tensor fea = tex_conv->forward(p);  // [BF,64,1,1]
   return fea.reshape({b, f, out_channels}).permute({0, 2, 1});
 }

@@ -281,6 +281,7 @@ std::string fingerprint(const TrainOptions& o) {
   j["texture_size"] = o.texture_size;
   j["validation_fraction"] = o.validation_fraction;
   j["seed"] = o.seed;
+  j["gpus"] = o.gpus;
   j["max_steps_per_epoch"] = o.max_steps_per_epoch;
   return j.dump();
 }
@@ -335,6 +336,69 @@ struct Run {
   torch::Device device{torch::kCPU};
   TexMeshSaliencyNet net{nullptr};
   std::unique_ptr<torch::optim::AdamW> optimizer;
+  // Data parallelism over several CUDA devices (TrainOptions::gpus), as the published
+  // nn.DataParallel: the batch's meshes split in order over the devices, each replica runs its
+  // part with its own BatchNorm statistics, gradients summed on device 0, buffers (BatchNorm
+  // running statistics) from device 0's replica. Written without torch/nn/parallel (which
+  // Debian's CPU build cannot compile); on CPU builds it is never used.
+  std::vector<TexMeshSaliencyNet> replicas;  ///< devices 1..G-1
+  std::vector<torch::Device> replica_devices;
+
+  Loss data_parallel_step(const std::vector<const TrainingSample*>& samples, bool normalize,
+                          std::mt19937_64* rng) {
+    const size_t g = replicas.size() + 1;
+    int64_t faces = 0;
+    for (const TrainingSample* s : samples) faces += s->inputs.num_faces;
+    const double meshes = static_cast<double>(samples.size());
+    Loss total{torch::zeros({}), torch::zeros({}), torch::zeros({})};
+    // Replicas start from the master's parameters and buffers.
+    {
+      torch::NoGradGuard no_grad;
+      const auto mp = net->parameters(), mb = net->buffers();
+      for (TexMeshSaliencyNet& rep : replicas) {
+        const auto rp = rep->parameters(), rb = rep->buffers();
+        for (size_t i = 0; i < mp.size(); ++i) rp[i].copy_(mp[i]);
+        for (size_t i = 0; i < mb.size(); ++i) rb[i].copy_(mb[i]);
+        rep->zero_grad();
+        rep->train();
+      }
+    }
+    const size_t per = (samples.size() + g - 1) / g;
+    for (size_t k = 0; k < g && k * per < samples.size(); ++k) {
+      const std::vector<const TrainingSample*> part(
+          samples.begin() + static_cast<std::ptrdiff_t>(k * per),
+          samples.begin() + static_cast<std::ptrdiff_t>(std::min(samples.size(), (k + 1) * per)));
+      TexMeshSaliencyNet& model = k == 0 ? net : replicas[k - 1];
+      const torch::Device dev = k == 0 ? device : replica_devices[k - 1];
+      torch::Tensor target;
+      NetInputs x = make_batch(part, o.network, normalize, rng, &target);
+      x = x.to(dev);
+      target = target.to(dev);
+      const torch::Tensor pred = model->forward(x);
+      // This part's share of the batch loss: L1 over all faces of the batch, KLD over its meshes.
+      const Loss l = compute_loss(pred, target, x.segments, o.kld_weight);
+      const double part_faces = static_cast<double>(target.numel());
+      const torch::Tensor share =
+          l.l1 * (part_faces / faces) +
+          o.kld_weight * l.kld * (static_cast<double>(part.size()) / meshes);
+      share.backward();
+      total.total = total.total + share.detach().to(torch::kCPU);
+      total.l1 = total.l1 + (l.l1 * (part_faces / faces)).detach().to(torch::kCPU);
+      total.kld = total.kld +
+                  (l.kld * (static_cast<double>(part.size()) / meshes)).detach().to(torch::kCPU);
+    }
+    torch::NoGradGuard no_grad;
+    const auto mp = net->parameters();
+    for (TexMeshSaliencyNet& rep : replicas) {
+      const auto rp = rep->parameters();
+      for (size_t i = 0; i < mp.size(); ++i) {
+        if (!rp[i].grad().defined()) continue;
+        if (!mp[i].grad().defined()) mp[i].mutable_grad() = torch::zeros_like(mp[i]);
+        mp[i].mutable_grad().add_(rp[i].grad().to(device));
+      }
+    }
+    return total;
+  }
 
   void warn(const std::string& m) const {
     if (cb.warn) cb.warn(m);
@@ -498,6 +562,24 @@ TrainResult train(const TrainOptions& o, const TrainCallbacks& cb) {
   r.net = TexMeshSaliencyNet(o.network);
   init_published(r.net);
   r.net->to(r.device);
+  if (o.gpus > 1) {
+    if (!r.device.is_cuda()) {
+      throw InvalidInputError("--gpus " + std::to_string(o.gpus) +
+                              ": data parallelism needs --device cuda");
+    }
+    const int available = static_cast<int>(torch::cuda::device_count());
+    if (o.gpus > available) {
+      throw InvalidInputError("--gpus " + std::to_string(o.gpus) + ": only " +
+                              std::to_string(available) + " CUDA devices are visible");
+    }
+    for (int k = 1; k < o.gpus; ++k) {
+      const torch::Device dev(torch::kCUDA, static_cast<c10::DeviceIndex>(k));
+      TexMeshSaliencyNet rep(o.network);
+      rep->to(dev);
+      r.replicas.push_back(rep);
+      r.replica_devices.push_back(dev);
+    }
+  }
   r.optimizer = std::make_unique<torch::optim::AdamW>(
       r.net->parameters(),
       torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay).betas({0.9, 0.999}).eps(1e-8));
@@ -565,16 +647,25 @@ TrainResult train(const TrainOptions& o, const TrainCallbacks& cb) {
         samples.push_back(held.back().get());
       }
       torch::Tensor target;
-      NetInputs x = make_batch(samples, o.network, normalize_train,
-                               o.augment_rotation ? &rotation_rng : nullptr, &target);
-      if (!r.device.is_cpu()) {
-        x = x.to(r.device);
-        target = target.to(r.device);
+      NetInputs x;
+      if (r.replicas.empty()) {
+        x = make_batch(samples, o.network, normalize_train,
+                       o.augment_rotation ? &rotation_rng : nullptr, &target);
+        if (!r.device.is_cpu()) {
+          x = x.to(r.device);
+          target = target.to(r.device);
+        }
       }
       r.optimizer->zero_grad();
-      const torch::Tensor pred = r.net->forward(x);
-      const Loss loss = compute_loss(pred, target, x.segments, o.kld_weight);
-      loss.total.backward();
+      Loss loss;
+      if (r.replicas.empty()) {
+        const torch::Tensor pred = r.net->forward(x);
+        loss = compute_loss(pred, target, x.segments, o.kld_weight);
+        loss.total.backward();
+      } else {
+        loss = r.data_parallel_step(samples, normalize_train,
+                                    o.augment_rotation ? &rotation_rng : nullptr);
+      }
       r.optimizer->step();
       const double lv = loss.total.item<double>();
       if (!std::isfinite(lv)) {

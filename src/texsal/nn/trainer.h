@@ -49,6 +49,9 @@ struct TrainOptions {
   uint64_t seed = 0;
   int threads = 0;  ///< 0: hardware threads
   std::string device = "cpu";
+  /// CUDA devices to split each batch over (data parallelism as the published nn.DataParallel;
+  /// --device cuda selects device 0). 1: none.
+  int gpus = 1;
   bool skip_bad = false;          ///< leave out meshes that fail to load or have a bad CSV
   bool allow_degenerate = false;  ///< zero-area faces get zero normals instead of an error
   std::string cache_dir;          ///< "" = RUNDIR/cache
