@@ -364,3 +364,39 @@ TEST(Schedule, PublishedCosineAndPaperStep) {
 
 }  // namespace
 }  // namespace texsal
+
+namespace texsal {
+namespace {
+
+// The CPU training path's patch sampler against grid_sample: values and the gradient w.r.t. the
+// latent map, bilinear and nearest, with grid points outside the map (zero padding).
+TEST(PatchSampler, EqualsGridSampleForwardAndBackward) {
+  torch::manual_seed(4);
+  const torch::Tensor latent = torch::rand({1, 5, 13, 17});
+  const torch::Tensor grid = torch::rand({1, 30, 9, 9, 3}) * 2.4 - 1.2;  // some outside [-1, 1]
+  grid.select(4, 2).zero_();
+  for (bool bilinear : {true, false}) {
+    const torch::Tensor a = latent.clone().requires_grad_(true);
+    const torch::Tensor b = latent.clone().requires_grad_(true);
+    namespace F = torch::nn::functional;
+    const torch::Tensor ref =
+        F::grid_sample(a.unsqueeze(2), grid,
+                       F::GridSampleFuncOptions()
+                           .mode(bilinear ? F::GridSampleFuncOptions::mode_t(torch::kBilinear)
+                                          : F::GridSampleFuncOptions::mode_t(torch::kNearest))
+                           .padding_mode(torch::kZeros)
+                           .align_corners(true))[0]
+            .transpose(0, 1);  // [F,C,9,9]
+    const torch::Tensor got = nn::sample_patches_fast(b, grid, bilinear);
+    EXPECT_TRUE(got.is_contiguous(torch::MemoryFormat::ChannelsLast));
+    EXPECT_LT((ref - got).abs().max().item<float>(), 1e-6) << bilinear;
+    const torch::Tensor w = torch::rand_like(ref);
+    (ref * w).sum().backward();
+    (got * w).sum().backward();
+    EXPECT_LT((a.grad() - b.grad()).abs().max().item<float>(), 1e-5) << bilinear;
+    EXPECT_GT(a.grad().abs().sum().item<float>(), 1.f);
+  }
+}
+
+}  // namespace
+}  // namespace texsal

@@ -156,6 +156,7 @@ FaceTexDescriptorImpl::FaceTexDescriptorImpl(const NetworkConfig& config)
 }
 
 namespace {
+
 torch::Tensor sample_patches(const torch::Tensor& latent, const torch::Tensor& uv_grid,
                              bool bilinear) {
   return F::grid_sample(latent.unsqueeze(2), uv_grid,
@@ -165,7 +166,117 @@ torch::Tensor sample_patches(const torch::Tensor& latent, const torch::Tensor& u
                             .padding_mode(torch::kZeros)
                             .align_corners(true));  // [B,C,F,9,9]
 }
+
+// The corners and weights of one grid_sample lookup (align_corners, zero padding) at grid point
+// (gx, gy) of a w x h map: up to 4 texels; weight 0 for texels outside the map.
+struct Taps {
+  int64_t index[4];
+  float weight[4];
+};
+
+inline Taps taps_at(float gx, float gy, int64_t w, int64_t h, bool bilinear) {
+  Taps t{};
+  const float ix = (gx + 1.f) * 0.5f * static_cast<float>(w - 1);
+  const float iy = (gy + 1.f) * 0.5f * static_cast<float>(h - 1);
+  if (!bilinear) {
+    const int64_t x = static_cast<int64_t>(std::nearbyint(ix));
+    const int64_t y = static_cast<int64_t>(std::nearbyint(iy));
+    const bool in = x >= 0 && x < w && y >= 0 && y < h;
+    t.index[0] = in ? y * w + x : 0;
+    t.weight[0] = in ? 1.f : 0.f;
+    for (int q = 1; q < 4; ++q) t.index[q] = 0, t.weight[q] = 0.f;
+    return t;
+  }
+  const float fx = std::floor(ix), fy = std::floor(iy);
+  const int64_t x0 = static_cast<int64_t>(fx), y0 = static_cast<int64_t>(fy);
+  const float ax = ix - fx, ay = iy - fy;
+  const float wts[4] = {(1 - ax) * (1 - ay), ax * (1 - ay), (1 - ax) * ay, ax * ay};
+  const int64_t xs[4] = {x0, x0 + 1, x0, x0 + 1}, ys[4] = {y0, y0, y0 + 1, y0 + 1};
+  for (int q = 0; q < 4; ++q) {
+    const bool in = xs[q] >= 0 && xs[q] < w && ys[q] >= 0 && ys[q] < h;
+    t.index[q] = in ? ys[q] * w + xs[q] : 0;
+    t.weight[q] = in ? wts[q] : 0.f;
+  }
+  return t;
+}
+
+// The 9x9 patches of one mesh as grid_sample computes them (bilinear or nearest, align_corners,
+// zero padding), straight into the channels-last [F,C,9,9] layout tex_conv runs on, with a
+// backward that scatters into per-thread copies of the latent map's gradient. On CPU in training
+// it replaces the 5-D grid_sample and its transposes: grid_sampler_3d's generic backward was the
+// slowest kernel of a step after the convolutions.
+class PatchSampler : public torch::autograd::Function<PatchSampler> {
+ public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& latent,
+                               const torch::Tensor& uv_grid, bool bilinear) {
+    const int64_t c = latent.size(1), h = latent.size(2), w = latent.size(3);
+    const int64_t f = uv_grid.size(1);
+    const torch::Tensor hwc = latent[0].permute({1, 2, 0}).contiguous();  // [H,W,C]
+    const torch::Tensor grid = uv_grid.contiguous();
+    torch::Tensor out = torch::empty({f, 9, 9, c}, latent.options());
+    const float* src = hwc.data_ptr<float>();
+    const float* g = grid.data_ptr<float>();
+    float* dst = out.data_ptr<float>();
+    at::parallel_for(0, f, 64, [&](int64_t begin, int64_t end) {
+      for (int64_t k = begin; k < end; ++k) {
+        for (int cell = 0; cell < 81; ++cell) {
+          const float* p = g + (k * 81 + cell) * 3;
+          const Taps t = taps_at(p[0], p[1], w, h, bilinear);
+          float* o = dst + (k * 81 + cell) * c;
+          for (int64_t ch = 0; ch < c; ++ch) o[ch] = 0.f;
+          for (int q = 0; q < 4; ++q) {
+            if (t.weight[q] == 0.f) continue;
+            const float* px = src + t.index[q] * c;
+            for (int64_t ch = 0; ch < c; ++ch) o[ch] += t.weight[q] * px[ch];
+          }
+        }
+      }
+    });
+    ctx->save_for_backward({grid});
+    ctx->saved_data["shape"] = std::vector<int64_t>{c, h, w};
+    ctx->saved_data["bilinear"] = bilinear;
+    return out.permute({0, 3, 1, 2});  // [F,C,9,9], channels-last strides
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grads) {
+    const torch::Tensor grid = ctx->get_saved_variables()[0];
+    const std::vector<int64_t> shape = ctx->saved_data["shape"].toIntVector();
+    const bool bilinear = ctx->saved_data["bilinear"].toBool();
+    const int64_t c = shape[0], h = shape[1], w = shape[2], f = grid.size(1);
+    const torch::Tensor go = grads[0].permute({0, 2, 3, 1}).contiguous();  // [F,9,9,C]
+    const int threads = at::get_num_threads();
+    torch::Tensor acc = torch::zeros({threads, h * w, c}, go.options());
+    const float* g = grid.data_ptr<float>();
+    const float* gp = go.data_ptr<float>();
+    float* a = acc.data_ptr<float>();
+    at::parallel_for(0, f, 64, [&](int64_t begin, int64_t end) {
+      float* mine = a + static_cast<int64_t>(at::get_thread_num()) * h * w * c;
+      for (int64_t k = begin; k < end; ++k) {
+        for (int cell = 0; cell < 81; ++cell) {
+          const float* p = g + (k * 81 + cell) * 3;
+          const Taps t = taps_at(p[0], p[1], w, h, bilinear);
+          const float* o = gp + (k * 81 + cell) * c;
+          for (int q = 0; q < 4; ++q) {
+            if (t.weight[q] == 0.f) continue;
+            float* px = mine + t.index[q] * c;
+            for (int64_t ch = 0; ch < c; ++ch) px[ch] += t.weight[q] * o[ch];
+          }
+        }
+      }
+    });
+    const torch::Tensor grad_hwc = threads > 1 ? acc.sum(0) : acc[0];
+    const torch::Tensor grad_latent = grad_hwc.reshape({h, w, c}).permute({2, 0, 1}).unsqueeze(0);
+    return {grad_latent, torch::Tensor(), torch::Tensor()};
+  }
+};
+
 }  // namespace
+
+torch::Tensor sample_patches_fast(const torch::Tensor& latent, const torch::Tensor& uv_grid,
+                                  bool bilinear) {
+  return PatchSampler::apply(latent.to(torch::kFloat32), uv_grid, bilinear);
+}
 
 torch::Tensor FaceTexDescriptorImpl::patch_features(const torch::Tensor& patches) {
   const int64_t b = patches.size(0), c = patches.size(1), f = patches.size(2);
@@ -190,11 +301,17 @@ torch::Tensor FaceTexDescriptorImpl::forward_packed(const std::vector<torch::Ten
   const std::vector<torch::Tensor> latents =
       texture_conv ? run_segmented(texture_conv, textures) : textures;
   const std::vector<torch::Tensor> grids = uv_grid.split_with_sizes(segments, 1);
+  const bool fast = uv_grid.is_cpu() && torch::GradMode::is_enabled();
   std::vector<torch::Tensor> patches;
   for (size_t i = 0; i < grids.size(); ++i) {
-    patches.push_back(sample_patches(latents.at(i), grids[i], bilinear));
+    patches.push_back(fast ? sample_patches_fast(latents.at(i), grids[i], bilinear)
+                           : sample_patches(latents.at(i), grids[i], bilinear));
   }
-  return patch_features(torch::cat(patches, 2));
+  if (!fast) return patch_features(torch::cat(patches, 2));
+  torch::Tensor p = patches.size() == 1 ? patches[0] : torch::cat(patches, 0);
+  p = p.contiguous(torch::MemoryFormat::ChannelsLast);
+  const torch::Tensor fea = tex_conv->forward(p);  // [sumF,64,1,1]
+  return fea.reshape({1, p.size(0), out_channels}).permute({0, 2, 1});
 }
 
 FaceColorDescriptorImpl::FaceColorDescriptorImpl(int64_t width) {

@@ -42,6 +42,12 @@ struct NetInputs {
 
 using TexMeshSaliencyNetOptions = NetworkConfig;
 
+/// grid_sample (bilinear or nearest, align_corners, zero padding) of a [1,C,H,W] map at a
+/// [1,F,9,9,3] grid, as [F,C,9,9] channels-last, with its gradient w.r.t. the map: the CPU
+/// training path's patch sampler (FaceTexDescriptor::forward_packed).
+torch::Tensor sample_patches_fast(const torch::Tensor& latent, const torch::Tensor& uv_grid,
+                                  bool bilinear);
+
 // ----------------------------------------------------------------------------------------------
 // A. Spatial descriptor: pointwise MLP 3 -> 64 -> 64 on face centres.
 class SpatialDescriptorImpl : public torch::nn::Module {
