@@ -13,11 +13,17 @@
 // boundaries are kept as attribute seams, but UVs do not enter its error. Open borders are locked
 // (meshopt_SimplifyLockBorder), as texsal locks them by default.
 //
+// Per mesh and target, the texsal+saliency row also gives the issue's ratios, sal-RMS and
+// Hausdorff over plain texsal's; the end prints the means, the median Mtri/s, how many rows meet
+// each goal of issue 7, and per mesh a density-model bound on the sal-RMS ratio (model_bound()).
+//
 // With a fourth argument `classical`, the saliency is instead the training-free predictor's
 // (saliency/classical.h, SaliencyMethod::kClassical).
 //
 //   build/bench/simplify_bench [runs=3] [samples=100000] [strength=24] [blob|classical]
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
@@ -83,6 +89,47 @@ std::vector<float> blob_saliency(const TexturedMesh& m) {
   return s;
 }
 
+// The best sal-RMS ratio any density redistribution can reach at equal face count, in a model:
+// uniform curvature, squared distance ~ h^4 for local edge length h, budget sum A h^-2 fixed,
+// plain = uniform h0. Minimising sum A s h^4 gives h ~ s^(-1/6) (which quadric weights w ~ s
+// produce: the greedy equalises w h^6), ratio^2 = (sum A s^(1/3))^3 / (sum A s (sum A)^2).
+// `hmax` > 0 also caps h <= hmax h0 (Hausdorff ~ h^2: hmax = sqrt(1.3) for <= 1.3x).
+double model_bound(const TexturedMesh& m, const std::vector<float>& sal, double hmax) {
+  std::vector<double> area(m.num_faces()), s(m.num_faces());
+  double total = 0, smax = 0;
+  for (int32_t f = 0; f < m.num_faces(); ++f) {
+    const Eigen::Vector3d a = m.position(m.faces[3 * f]).cast<double>();
+    area[f] = 0.5 * (m.position(m.faces[3 * f + 1]).cast<double>() - a)
+                        .cross(m.position(m.faces[3 * f + 2]).cast<double>() - a)
+                        .norm();
+    s[f] = std::max(0.f, sal[f]);
+    total += area[f];
+    smax = std::max(smax, s[f]);
+  }
+  if (!(smax > 0)) return 1.0;
+  auto h_of = [&](double c, double sf) {
+    const double h = sf > 0 ? c * std::pow(sf / smax, -1.0 / 6.0) : 1e30;
+    return hmax > 0 ? std::min(h, hmax) : h;
+  };
+  auto budget = [&](double c) {
+    double b = 0;
+    for (size_t f = 0; f < area.size(); ++f) b += area[f] / (h_of(c, s[f]) * h_of(c, s[f]));
+    return b;
+  };
+  double lo = 1e-6, hi = 1e6;  // budget(c) decreases with c: find budget(c) = total
+  for (int it = 0; it < 200; ++it) {
+    const double mid = std::sqrt(lo * hi);
+    (budget(mid) > total ? lo : hi) = mid;
+  }
+  double num = 0, den = 0;
+  for (size_t f = 0; f < area.size(); ++f) {
+    const double h = h_of(lo, s[f]);
+    num += area[f] * s[f] * h * h * h * h;
+    den += area[f] * s[f];
+  }
+  return std::sqrt(num / den);
+}
+
 #ifdef TEXSAL_HAVE_MESHOPTIMIZER
 // Split vertices by (vertex, uv index, material), run meshopt_simplify, rebuild a textured mesh.
 struct MeshoptInput {
@@ -138,18 +185,37 @@ struct Row {
 };
 
 // Distances in units of the bbox diagonal: Hausdorff x 1e3, RMS and saliency-weighted RMS x 1e4.
-void print_row(const std::string& mesh, int64_t in_faces, const char* method, const Row& r) {
-  std::printf("| %-22s | %7lld | %-15s | %7lld | %8.1f | %6.2f | %7.3f | %7.3f | %7.3f | %6.4f |\n",
-              mesh.c_str(), static_cast<long long>(in_faces), method,
-              static_cast<long long>(r.faces), 1e3 * r.seconds, in_faces / r.seconds / 1e6,
-              1e3 * r.q.hausdorff, 1e4 * r.q.rms, 1e4 * r.q.weighted_rms, r.q.color_rms);
+// `plain` (the texsal row of the same mesh) fills the two ratio columns.
+void print_row(const std::string& mesh, int64_t in_faces, const char* method, const Row& r,
+               const Row* plain = nullptr) {
+  char ratios[64] = "|                 |                  |";
+  if (plain)
+    std::snprintf(ratios, sizeof ratios, "| %15.3f | %16.3f |",
+                  r.q.weighted_rms / plain->q.weighted_rms, r.q.hausdorff / plain->q.hausdorff);
+  std::printf(
+      "| %-22s | %7lld | %-15s | %7lld | %8.1f | %6.2f | %7.3f | %7.3f | %7.3f | %6.4f %s\n",
+      mesh.c_str(), static_cast<long long>(in_faces), method, static_cast<long long>(r.faces),
+      1e3 * r.seconds, in_faces / r.seconds / 1e6, 1e3 * r.q.hausdorff, 1e4 * r.q.rms,
+      1e4 * r.q.weighted_rms, r.q.color_rms, ratios);
 }
 
 struct Totals {
   double wrms_ratio_sum = 0, haus_ratio_sum = 0, color_vs_meshopt_sum = 0;
   int n = 0, n_meshopt = 0;
   double in_faces = 0, seconds_plain = 0, seconds_sal = 0;
+  // Rows (mesh x target) meeting each goal of issue 7.
+  int wrms_ok = 0, haus_ok = 0, both_ok = 0, color_ok = 0, target_ok = 0;
+  int speed_plain_ok = 0, speed_sal_ok = 0;
+  std::vector<double> mtris_plain, mtris_sal;
+  std::map<std::string, std::pair<double, double>> bounds;  // per mesh: model_bound free, capped
 };
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
 
 double g_strength = kDefaultSaliencyStrength;
 bool g_classical = false;
@@ -167,6 +233,8 @@ void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t
   qo.samples = samples;
   std::string name = rel.substr(rel.find_last_of('/') + 1);
   name = name.substr(0, name.find_last_of('.'));
+  if (totals->bounds.find(name) == totals->bounds.end())
+    totals->bounds[name] = {model_bound(mesh, sal, 0.0), model_bound(mesh, sal, std::sqrt(1.3))};
   auto texsal_row = [&](bool weighted) {
     SimplifyOptions o;
     o.target_faces = target;
@@ -181,9 +249,21 @@ void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t
   };
   const Row plain = texsal_row(false), weighted = texsal_row(true);
   print_row(name, nf, "texsal", plain);
-  print_row(name, nf, "texsal+saliency", weighted);
-  totals->wrms_ratio_sum += weighted.q.weighted_rms / plain.q.weighted_rms;
-  totals->haus_ratio_sum += weighted.q.hausdorff / plain.q.hausdorff;
+  print_row(name, nf, "texsal+saliency", weighted, &plain);
+  const double wrms_ratio = weighted.q.weighted_rms / plain.q.weighted_rms;
+  const double haus_ratio = weighted.q.hausdorff / plain.q.hausdorff;
+  totals->wrms_ratio_sum += wrms_ratio;
+  totals->haus_ratio_sum += haus_ratio;
+  totals->wrms_ok += wrms_ratio <= 0.7;
+  totals->haus_ok += haus_ratio <= 1.3;
+  totals->both_ok += wrms_ratio <= 0.7 && haus_ratio <= 1.3;
+  auto within = [&](const Row& r) { return std::abs(r.faces - target) <= 0.01 * target; };
+  totals->target_ok += within(plain) && within(weighted);
+  const double mt_plain = nf / plain.seconds / 1e6, mt_sal = nf / weighted.seconds / 1e6;
+  totals->mtris_plain.push_back(mt_plain);
+  totals->mtris_sal.push_back(mt_sal);
+  totals->speed_plain_ok += mt_plain >= 1.0;
+  totals->speed_sal_ok += mt_sal >= 1.0;
   totals->in_faces += static_cast<double>(nf);
   totals->seconds_plain += plain.seconds;
   totals->seconds_sal += weighted.seconds;
@@ -205,6 +285,7 @@ void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t
   mo.q = measure_quality(mesh, mo_mesh, sal, qo);
   print_row(name, nf, "meshopt 0.18", mo);
   totals->color_vs_meshopt_sum += weighted.q.color_rms / mo.q.color_rms;
+  totals->color_ok += weighted.q.color_rms <= mo.q.color_rms;
   ++totals->n_meshopt;
 #endif
   std::fflush(stdout);
@@ -243,8 +324,8 @@ int main(int argc, char** argv) {
   };
   const char* header =
       "| mesh                   | in tris | method          | out     | ms       | Mtri/s | "
-      "Hausdorff e-3 | RMS e-4 | sal-RMS e-4 | colour |\n"
-      "|---|---|---|---|---|---|---|---|---|---|\n";
+      "Hausdorff e-3 | RMS e-4 | sal-RMS e-4 | colour | sal-RMS / plain | Hausdorff / plain |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   Totals totals;
   for (int64_t target : {8000, 16000}) {
     std::printf("target %lld faces\n\n%s", static_cast<long long>(target), header);
@@ -263,5 +344,19 @@ int main(int argc, char** argv) {
   std::printf("\nthroughput over all rows: texsal %.2f M input tris/s, texsal+saliency %.2f\n",
               totals.in_faces / totals.seconds_plain / 1e6,
               totals.in_faces / totals.seconds_sal / 1e6);
+  std::printf(
+      "\nmodel bound on sal-RMS(sal)/sal-RMS(plain) (uniform curvature, density redistributed "
+      "freely; free / with Hausdorff <= 1.3x):\n");
+  for (const auto& [mesh, b] : totals.bounds)
+    std::printf("  %-22s %.3f / %.3f%s\n", mesh.c_str(), b.first, b.second,
+                b.second > 0.7 ? "  (0.7x with Hausdorff <= 1.3x out of reach in the model)" : "");
+  std::printf("median Mtri/s per row: texsal %.2f, texsal+saliency %.2f\n",
+              median(totals.mtris_plain), median(totals.mtris_sal));
+  std::printf(
+      "goals met, rows of %d: sal-RMS(sal)/sal-RMS(plain) <= 0.7: %d; Hausdorff(sal)/"
+      "Hausdorff(plain) <= 1.3: %d; both: %d; colour(sal) <= meshopt: %d of %d; target within "
+      "1 %% (both texsal rows): %d; >= 1 Mtri/s: texsal %d, texsal+saliency %d\n",
+      totals.n, totals.wrms_ok, totals.haus_ok, totals.both_ok, totals.color_ok, totals.n_meshopt,
+      totals.target_ok, totals.speed_plain_ok, totals.speed_sal_ok);
   return 0;
 }

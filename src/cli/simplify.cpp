@@ -1,5 +1,5 @@
 // texsal simplify MESH --faces N | --ratio R [--saliency S.csv | --predict[=METHOD]] [--strength W]
-// -o OUT
+//                [--hausdorff-guard G] -o OUT
 //                [--report R.json] [--provenance P.csv] [--saliency-out S_OUT.csv]
 // Saliency-guided quadric simplification that keeps UV seams and materials (simplify/simplify.h).
 // Everything is computed before anything is written, and each file is written atomically.
@@ -29,6 +29,7 @@ struct SimplifyArgs {
   bool predict = false;
   std::string predict_method;
   double strength = kDefaultSaliencyStrength;
+  double hausdorff_guard = kDefaultHausdorffGuard;
   double uv_weight = 1.0;
   bool unlock_boundary = false;
   std::string output;
@@ -98,7 +99,12 @@ void run_simplify(const SimplifyArgs& a) {
   if (!(a.strength >= 0)) {
     throw InvalidInputError("--strength " + std::to_string(a.strength) + " must be >= 0");
   }
+  if (!(a.hausdorff_guard >= 0)) {
+    throw InvalidInputError("--hausdorff-guard " + std::to_string(a.hausdorff_guard) +
+                            " must be >= 0 (0 turns the guard off)");
+  }
   opt.strength = a.strength;
+  opt.hausdorff_guard = a.hausdorff_guard;
   opt.uv_weight = a.uv_weight;
   opt.lock_boundary = !a.unlock_boundary;
   const auto t0 = std::chrono::steady_clock::now();
@@ -126,6 +132,20 @@ void run_simplify(const SimplifyArgs& a) {
     j["collapses"] = res.collapses;
     j["locked_vertices"] = res.locked_vertices;
     j["nonmanifold_edges"] = res.nonmanifold_edges;
+    j["back_to_back_faces"] = res.back_to_back_faces;
+    j["hausdorff_guard"] = opt.saliency.empty() ? 0.0 : opt.hausdorff_guard;
+    if (res.stop_reason == StopReason::kNoValidCollapse) {
+      const auto& d = res.stop_detail;
+      j["stop_detail"] = {{"vertices", d.vertices},
+                          {"locked_boundary", d.locked_boundary},
+                          {"locked_seam", d.locked_seam},
+                          {"locked_both", d.locked_both},
+                          {"locked_nonmanifold", d.locked_nonmanifold},
+                          {"edges", d.edges},
+                          {"edges_locked", d.edges_locked},
+                          {"edges_constrained", d.edges_constrained},
+                          {"edges_invalid", d.edges_invalid}};
+    }
     j["quality"] = quality_json(q, !opt.saliency.empty());
     report_text = j.dump(2) + "\n";
   }
@@ -156,6 +176,10 @@ void run_simplify(const SimplifyArgs& a) {
     std::printf("note: %lld non-manifold edges: their vertices were kept fixed\n",
                 static_cast<long long>(res.nonmanifold_edges));
   }
+  if (res.back_to_back_faces > 0) {
+    std::printf("note: %lld back-to-back duplicate faces: simplified as a second layer\n",
+                static_cast<long long>(res.back_to_back_faces));
+  }
 }
 
 void add_simplify_command(CLI::App& app) {
@@ -175,6 +199,10 @@ void add_simplify_command(CLI::App& app) {
       ->each([a](const std::string&) { a->predict = true; });
   cmd->add_option("--strength", a->strength,
                   "Importance weight w = 1 + strength * s for normalised saliency s in [0,1]")
+      ->capture_default_str();
+  cmd->add_option("--hausdorff-guard", a->hausdorff_guard,
+                  "With saliency: bound the unweighted collapse cost by G x the largest of a "
+                  "plain run (G = 1.69 aims at <= 1.3x its Hausdorff distance); 0: off")
       ->capture_default_str();
   cmd->add_option("--uv-weight", a->uv_weight,
                   "Weight of UV against position (diagonal units) in the quadric")

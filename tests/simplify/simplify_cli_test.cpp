@@ -119,6 +119,10 @@ TEST(SimplifyCli, BadInputGivesOneLineAndNoOutput) {
                        "outside (0, 1]", out);
   expect_clean_failure(test::run_texsal("simplify '" + spot() + "' -o " + out),
                        "exactly one of --faces N or --ratio R", out);
+  // A negative Hausdorff guard.
+  expect_clean_failure(
+      test::run_texsal("simplify '" + spot() + "' --faces 100 --hausdorff-guard -1 -o " + out),
+      "--hausdorff-guard", out);
   // An empty mesh.
   const std::string empty = test::write_text(dir + "/empty.obj", "# nothing\nv 0 0 0\n");
   expect_clean_failure(test::run_texsal("simplify " + empty + " --faces 10 -o " + out), "empty.obj",

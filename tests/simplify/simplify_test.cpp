@@ -187,6 +187,60 @@ TEST(SimplifyTest, CubeWithSeamsStaysACubeAtItsMinimum) {
   EXPECT_EQ(r.mesh.num_uvs(), 24);
 }
 
+TEST(SimplifyTest, StopReasonSaysWhatIsLockedAndWhy) {
+  // Below the cube's minimum: only the 8 seam corners are left, all locked, and every edge left
+  // (12 cube edges, 6 face diagonals) joins two of them.
+  const TexturedMesh in = grid_cube(4, true);
+  SimplifyOptions opt;
+  opt.target_faces = 8;
+  const SimplifyResult r = simplify(in, opt);
+  EXPECT_EQ(r.mesh.num_faces(), 12);
+  EXPECT_EQ(r.stop_reason, StopReason::kNoValidCollapse);
+  const auto& d = r.stop_detail;
+  EXPECT_EQ(d.vertices, 8);
+  EXPECT_EQ(d.locked_seam, 8);
+  EXPECT_EQ(d.locked_boundary + d.locked_both + d.locked_nonmanifold, 0);
+  EXPECT_EQ(d.edges, 18);
+  EXPECT_EQ(d.edges_locked, 18);
+  EXPECT_EQ(d.edges_constrained + d.edges_invalid, 0);
+  EXPECT_NE(r.message.find("stopped at 12 faces (target 8, 50.0 % over)"), std::string::npos)
+      << r.message;
+  EXPECT_NE(r.message.find("8 are locked"), std::string::npos) << r.message;
+  EXPECT_EQ(r.message.find("unlocking the boundary"), std::string::npos) << r.message;
+  // A reached target leaves the detail empty.
+  opt.target_faces = 12;
+  EXPECT_EQ(simplify(in, opt).stop_detail.vertices, 0);
+}
+
+TEST(SimplifyTest, BackToBackSheetIsSimplifiedAsTwoLayers) {
+  // A double-sided sheet: the seam grid plus each face again, reversed (same corners and UVs).
+  // Every interior edge has four faces; without the split, all of it would be locked.
+  TexturedMesh m = seam_grid(16);
+  const int32_t nf = m.num_faces();
+  for (int32_t f = 0; f < nf; ++f) {
+    for (int k : {0, 2, 1}) {
+      m.faces.push_back(m.faces[3 * f + k]);
+      m.face_uvs.push_back(m.face_uvs[3 * f + k]);
+    }
+    m.face_materials.push_back(m.face_materials[f]);
+  }
+  SimplifyOptions opt;
+  opt.target_faces = 2 * nf / 4;
+  const SimplifyResult r = simplify(m, opt);
+  EXPECT_EQ(r.back_to_back_faces, nf);
+  EXPECT_EQ(r.nonmanifold_edges, 0);
+  EXPECT_EQ(r.stop_reason, StopReason::kTargetReached) << r.message;
+  EXPECT_EQ(r.mesh.num_faces(), opt.target_faces);
+  // Both layers are simplified: about half the faces come from each side.
+  int32_t back = 0;
+  for (int32_t f : r.provenance) back += f >= nf;
+  EXPECT_GT(back, r.mesh.num_faces() / 4);
+  EXPECT_LT(back, 3 * r.mesh.num_faces() / 4);
+  // The sheet stays flat and in place (its rim is a locked boundary of both layers).
+  for (int32_t v = 0; v < r.mesh.num_vertices(); ++v)
+    EXPECT_NEAR(r.mesh.positions[3 * v + 2], 0.f, 1e-6f);
+}
+
 TEST(SimplifyTest, CubeWithoutUvsStaysACubeAtItsMinimum) {
   // No seams to hold the corners: the quadrics alone must keep them (three planes meet there).
   const TexturedMesh in = grid_cube(4, false);
@@ -307,6 +361,34 @@ TEST(SimplifySaliency, WeightingLowersTheErrorWhereSaliencyIsHigh) {
   for (float s : b.saliency) smax = std::max(smax, s);
   EXPECT_GT(smax, 0.8f);
   EXPECT_TRUE(a.saliency.empty());
+}
+
+TEST(SimplifySaliency, HausdorffGuardBoundsTheUnweightedCostByThePlainRun) {
+  const TexturedMesh in = load_mesh(test::shared_mesh("keenan-crane/spot/spot_textured.obj"));
+  const auto box = bounding_box(in);
+  Eigen::Vector3d head = 0.5 * (box.first + box.second);
+  head.z() = box.second.z();
+  SimplifyOptions plain;
+  plain.target_faces = 1000;
+  SimplifyOptions guarded = plain;
+  guarded.saliency = blob(in, head, 0.15 * (box.second - box.first).norm());
+  guarded.strength = 96;
+  guarded.hausdorff_guard = 1.69;
+  SimplifyOptions unguarded = guarded;
+  unguarded.hausdorff_guard = 0.0;
+  const SimplifyResult a = simplify(in, plain), b = simplify(in, guarded),
+                       c = simplify(in, unguarded);
+  EXPECT_NEAR(b.guard_cap, 1.69 * a.max_cost, 1e-12 * a.max_cost);
+  EXPECT_EQ(c.guard_cap, 0.0);
+  ASSERT_EQ(b.mesh.num_faces(), 1000);
+  const QualityReport qa = measure_quality(in, a.mesh, guarded.saliency),
+                      qb = measure_quality(in, b.mesh, guarded.saliency),
+                      qc = measure_quality(in, c.mesh, guarded.saliency);
+  // The guard gives back some of the weighting's gain for a smaller worst-case error.
+  EXPECT_LT(qb.weighted_rms, qa.weighted_rms);
+  EXPECT_LE(qb.hausdorff, qc.hausdorff);
+  guarded.hausdorff_guard = -1;
+  EXPECT_THROW(simplify(in, guarded), InvalidInputError);
 }
 
 TEST(SimplifyBadInput, TargetLargerThanInput) {

@@ -5,8 +5,8 @@
 // moving the vertex (and its UV) to a new place; its minimiser is the optimal placement.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 
 namespace texsal {
@@ -45,11 +45,28 @@ struct AttributeQuadric {
     return q;
   }
 
+  /// The squared distance from the plane n.x + d = 0 in position space (n unit; UV free), times
+  /// `weight`.
+  static AttributeQuadric from_plane(const Eigen::Vector3d& n, double d, double weight) {
+    AttributeQuadric q;
+    q.a.topLeftCorner<3, 3>() = n * n.transpose();
+    q.b.head<3>() = d * n;
+    q.c = d * d;
+    q *= weight;
+    return q;
+  }
+
   AttributeQuadric& operator+=(const AttributeQuadric& o) {
     a += o.a;
     b += o.b;
     c += o.c;
     return *this;
+  }
+  /// *this += s * o, without a temporary.
+  void add_scaled(const AttributeQuadric& o, double s) {
+    a.noalias() += s * o.a;
+    b.noalias() += s * o.b;
+    c += s * o.c;
   }
   AttributeQuadric& operator*=(double s) {
     a *= s;
@@ -65,16 +82,41 @@ struct AttributeQuadric {
   }
 
   /// The minimiser of Q, if A is well conditioned (a face plane alone, or a flat region, leaves
-  /// A singular: then the caller falls back to candidate points). O(5^3).
+  /// A singular: then the caller falls back to candidate points). A is positive semi-definite, so
+  /// an unpivoted LDL^T is stable; a pivot that vanishes against the largest (ratio 1e-9) means no
+  /// unique, stable minimiser. O(5^3), fixed-size loops, no pivot search (the simplifier calls it
+  /// once per evaluated collapse; Eigen's pivoted LDLT was 12 % of its time).
   bool minimize(Vector5d* x) const {
-    const Eigen::LDLT<Matrix5d> ldlt(a);
-    if (ldlt.info() != Eigen::Success) return false;
-    // A is positive semi-definite: reject it when the smallest pivot vanishes against the largest
-    // (a singular or nearly singular system has no unique, stable minimiser).
-    const Vector5d d = ldlt.vectorD();
-    const double max_pivot = d.cwiseAbs().maxCoeff();
-    if (!(max_pivot > 0.0) || !(d.minCoeff() > 1e-9 * max_pivot)) return false;
-    *x = ldlt.solve(-b);
+    double l[5][5], d[5];
+    for (int j = 0; j < 5; ++j) {
+      double v = a(j, j);
+      for (int k = 0; k < j; ++k) v -= l[j][k] * l[j][k] * d[k];
+      if (!(v > 0.0)) return false;
+      d[j] = v;
+      const double inv = 1.0 / v;
+      for (int i = j + 1; i < 5; ++i) {
+        double w = a(i, j);
+        for (int k = 0; k < j; ++k) w -= l[i][k] * l[j][k] * d[k];
+        l[i][j] = w * inv;
+      }
+    }
+    double max_pivot = d[0], min_pivot = d[0];
+    for (int j = 1; j < 5; ++j) {
+      max_pivot = std::max(max_pivot, d[j]);
+      min_pivot = std::min(min_pivot, d[j]);
+    }
+    if (!(min_pivot > 1e-9 * max_pivot)) return false;
+    double y[5];
+    for (int i = 0; i < 5; ++i) {
+      double v = -b(i);
+      for (int k = 0; k < i; ++k) v -= l[i][k] * y[k];
+      y[i] = v;
+    }
+    for (int i = 4; i >= 0; --i) {
+      double v = y[i] / d[i];
+      for (int k = i + 1; k < 5; ++k) v -= l[k][i] * (*x)(k);
+      (*x)(i) = v;
+    }
     return x->allFinite();
   }
 };

@@ -2,12 +2,11 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <numeric>
-#include <queue>
-#include <unordered_map>
 
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/weld.h"
@@ -45,6 +44,7 @@ struct Collapse {
   double cost = 0.0;
   bool moves_s = true;   ///< false: s keeps its position and UVs (a half-edge collapse)
   bool optimal = false;  ///< placed at the quadric's optimum (alternatives not computed yet)
+  double w_eff = 1.0;    ///< mean importance weight of the merged wedges' area (guard)
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   /// (wedge of r, wedge of s it merges into)
   std::vector<std::pair<int32_t, int32_t>> merge;
@@ -55,11 +55,18 @@ struct Collapse {
 };
 
 struct HeapEntry {
-  double cost;
+  double cost;  ///< queue key: the collapse cost, or a second tier above the guard (key())
   int32_t a, b;
   uint32_t va, vb;
   bool operator<(const HeapEntry& o) const { return cost > o.cost; }  // min-heap
 };
+
+/// Stable insertion sort by cost (first): at most three placements, no temporary buffer.
+void sort_by_cost(std::vector<std::pair<double, double>>* v) {
+  for (size_t i = 1; i < v->size(); ++i)
+    for (size_t j = i; j > 0 && (*v)[j].first < (*v)[j - 1].first; --j)
+      std::swap((*v)[j], (*v)[j - 1]);
+}
 
 double cross_z(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
   const Eigen::Vector2d u = b - a, v = c - a;
@@ -68,13 +75,17 @@ double cross_z(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::
 
 class Simplifier {
  public:
-  Simplifier(const TexturedMesh& mesh, const SimplifyOptions& options, SimplifyResult* result)
-      : mesh_(mesh), opt_(options), result_(result) {}
+  /// `guard_cap`: unweighted cost above which a collapse waits until every collapse below it is
+  /// done (infinity: no guard).
+  Simplifier(const TexturedMesh& mesh, const SimplifyOptions& options, SimplifyResult* result,
+             double guard_cap = std::numeric_limits<double>::infinity())
+      : mesh_(mesh), opt_(options), result_(result), guard_cap_(guard_cap) {}
 
   void run(int64_t target);
 
  private:
   void setup();
+  void split_back_to_back();
   void classify();
   void build_quadrics();
   Vector5d x5(const Eigen::Vector3d& p, const Eigen::Vector2d& uv) const {
@@ -93,15 +104,39 @@ class Simplifier {
       if (fv_[3 * f] == b || fv_[3 * f + 1] == b || fv_[3 * f + 2] == b) out->push_back(f);
     }
   }
-  void neighbors(int32_t v, std::vector<int32_t>* out) const {
+  uint32_t next_stamp() {
+    if (++stamp_ == 0) {
+      std::fill(mark_.begin(), mark_.end(), 0u);
+      stamp_ = 1;
+    }
+    return stamp_;
+  }
+  // The distinct neighbours of v, in the order of its face list. O(deg v).
+  void neighbors(int32_t v, std::vector<int32_t>* out) {
     out->clear();
+    const uint32_t st = next_stamp();
+    mark_[v] = st;
     for (int32_t f : vertex_faces_[v]) {
       if (!face_alive_[f]) continue;
-      for (int c = 0; c < 3; ++c)
-        if (fv_[3 * f + c] != v) out->push_back(fv_[3 * f + c]);
+      for (int c = 0; c < 3; ++c) {
+        const int32_t u = fv_[3 * f + c];
+        if (mark_[u] != st) {
+          mark_[u] = st;
+          out->push_back(u);
+        }
+      }
     }
-    std::sort(out->begin(), out->end());
-    out->erase(std::unique(out->begin(), out->end()), out->end());
+  }
+  // Queue key of a collapse of (weighted) cost `cost`: the cost itself, or, if its unweighted
+  // cost (cost / w_eff, w_eff the merged wedges' area-weighted importance) is above the guard's
+  // cap, the cost times 1e30: a second tier, in the same order, taken only when no collapse under
+  // the cap is left. Without a guard the cap is infinite.
+  double key(double cost, const Collapse& c) const {
+    return cost > guard_cap_ * c.w_eff ? cost * 1e30 : cost;
+  }
+  void heap_push(double cost, int32_t a, int32_t b) {
+    heap_.push_back({cost, a, b, version_[a], version_[b]});
+    std::push_heap(heap_.begin(), heap_.end());
   }
   void wedges_of(int32_t v, std::vector<int32_t>* out) const {
     out->clear();
@@ -117,12 +152,13 @@ class Simplifier {
   void segment_alternatives(Collapse* c);
   bool valid(const Collapse& c);
   void apply(const Collapse& c);
-  void push_edges(int32_t v);
+  void explain_stop(std::vector<int32_t>* nb);
   void output(int64_t target);
 
   const TexturedMesh& mesh_;
   const SimplifyOptions& opt_;
   SimplifyResult* result_;
+  double guard_cap_;
 
   Eigen::Vector3d center_ = Eigen::Vector3d::Zero();
   double diag_ = 1.0;
@@ -133,7 +169,10 @@ class Simplifier {
   std::vector<std::vector<int32_t>> vertex_faces_;
   std::vector<Wedge> wedges_;
   std::vector<AttributeQuadric> wq_;
+  std::vector<double> wedge_area_, wedge_weighted_area_;  // per wedge: sum of area, of area x w
   std::vector<Kind> kind_;
+  enum LockReason : uint8_t { kLockNone, kLockBoundary, kLockSeam, kLockBoth, kLockNonmanifold };
+  std::vector<uint8_t> lock_reason_;  // why a locked vertex is locked
   std::vector<uint32_t> version_;
   std::vector<Eigen::Vector3d> normal0_;  // unit normal of each input face (zero if degenerate)
   std::vector<std::pair<int32_t, int>> special_half_edges_;  // (face, corner k): edge k, k+1
@@ -142,7 +181,9 @@ class Simplifier {
   uint32_t stamp_ = 0;
   std::vector<double> sal_num_, sal_den_;  // carried saliency mass per face (area x s, area)
   int64_t face_count_ = 0;
-  std::priority_queue<HeapEntry> heap_;
+  // Priority queue (min-heap on cost) with lazy deletion: an entry whose vertex versions changed
+  // is skipped.
+  std::vector<HeapEntry> heap_;
   // scratch
   std::vector<int32_t> tmp_a_, tmp_b_, tmp_c_, tmp_d_;
   std::vector<std::pair<int32_t, int32_t>> cur_merge_;
@@ -168,16 +209,7 @@ void Simplifier::setup() {
   fw_.assign(3 * static_cast<size_t>(nf), kNone);
   face_alive_.assign(nf, 1);
   vertex_faces_.assign(nw, {});
-  struct KeyHash {
-    size_t operator()(const std::array<uint32_t, 4>& k) const {
-      uint64_t h = 1469598103934665603ull;
-      for (uint32_t x : k) h = (h ^ x) * 1099511628211ull;
-      return static_cast<size_t>(h ^ (h >> 29));
-    }
-  };
-  std::unordered_map<std::array<uint32_t, 4>, int32_t, KeyHash> wedge_ids;
-  wedge_ids.reserve(static_cast<size_t>(nw) * 2);
-  const bool has_face_uvs = !mesh_.face_uvs.empty();
+  std::vector<int32_t> valence(nw, 0);
   for (int32_t f = 0; f < nf; ++f) {
     const int32_t* v = &fv_[3 * f];
     if (v[0] == v[1] || v[1] == v[2] || v[0] == v[2]) {
@@ -185,90 +217,124 @@ void Simplifier::setup() {
       ++result_->dropped_collapsed_faces;
       continue;
     }
-    const int32_t material = mesh_.face_materials.empty() ? kNone : mesh_.face_materials[f];
-    for (int c = 0; c < 3; ++c) {
+    for (int c = 0; c < 3; ++c) ++valence[v[c]];
+    ++face_count_;
+  }
+  for (int32_t v = 0; v < nw; ++v) vertex_faces_[v].reserve(valence[v]);
+  for (int32_t f = 0; f < nf; ++f)
+    if (face_alive_[f])
+      for (int c = 0; c < 3; ++c) vertex_faces_[fv_[3 * f + c]].push_back(f);
+  split_back_to_back();
+  // Wedges: the distinct (uv, material) of each welded vertex's corners, numbered vertex by
+  // vertex (so the wedges of nearby vertices sit together). A vertex has few: linear search.
+  const bool has_face_uvs = !mesh_.face_uvs.empty();
+  struct Key {
+    uint32_t u, v, m;
+    int32_t id;
+  };
+  std::vector<Key> local;
+  for (int32_t vx = 0; vx < static_cast<int32_t>(p_.size()); ++vx) {
+    local.clear();
+    for (int32_t f : vertex_faces_[vx]) {
+      const int c = corner_of(f, vx);
+      const int32_t material = mesh_.face_materials.empty() ? kNone : mesh_.face_materials[f];
       const int32_t t = has_face_uvs ? mesh_.face_uvs[3 * f + c] : kNone;
       float uv[2] = {0.f, 0.f};
       if (t != kNone) {
         uv[0] = mesh_.uvs[2 * t];
         uv[1] = mesh_.uvs[2 * t + 1];
       }
-      std::array<uint32_t, 4> key;
-      key[0] = static_cast<uint32_t>(v[c]);
-      std::memcpy(&key[1], &uv[0], 4);
-      std::memcpy(&key[2], &uv[1], 4);
-      key[3] = static_cast<uint32_t>(material) ^ (t == kNone ? 0x80000000u : 0u);
-      auto [it, inserted] = wedge_ids.emplace(key, static_cast<int32_t>(wedges_.size()));
-      if (inserted) {
+      Key key;
+      std::memcpy(&key.u, &uv[0], 4);
+      std::memcpy(&key.v, &uv[1], 4);
+      key.m = static_cast<uint32_t>(material) ^ (t == kNone ? 0x80000000u : 0u);
+      key.id = kNone;
+      for (const Key& k : local)
+        if (k.u == key.u && k.v == key.v && k.m == key.m) key.id = k.id;
+      if (key.id == kNone) {
+        key.id = static_cast<int32_t>(wedges_.size());
+        local.push_back(key);
         Wedge w;
-        w.vertex = v[c];
+        w.vertex = vx;
         w.uv = Eigen::Vector2d(uv[0], uv[1]);
         w.has_uv = t != kNone;
         w.material = material;
         wedges_.push_back(w);
       }
-      fw_[3 * f + c] = it->second;
-      vertex_faces_[v[c]].push_back(f);
+      fw_[3 * f + c] = key.id;
     }
-    ++face_count_;
   }
-  version_.assign(nw, 0);
-  mark_.assign(nw, 0u);
+  version_.assign(p_.size(), 0);
+  mark_.assign(p_.size(), 0u);
+}
+
+// Back-to-back duplicates (a face and its reverse on the same three welded vertices, same
+// material: a double-sided sheet) make every edge they share non-manifold, which would lock the
+// whole sheet. The later face of each such pair moves to a second layer of vertices (copies of
+// its vertices), so both sides are manifold sheets, simplified on their own; where the sheet
+// meets the rest of the mesh, its rim becomes an open boundary of both layers (locked by default,
+// so the layers stay joined there). Faces duplicated more than once are left as they are.
+void Simplifier::split_back_to_back() {
+  const int32_t nf = mesh_.num_faces();
+  auto same_corners = [&](int32_t f, int32_t g) {  // the corners of a face are distinct
+    const int32_t* a = &fv_[3 * f];
+    const int32_t* b = &fv_[3 * g];
+    for (int k = 0; k < 3; ++k)
+      if (a[k] != b[0] && a[k] != b[1] && a[k] != b[2]) return false;
+    return true;
+  };
+  auto reversed = [&](int32_t f, int32_t g) {  // g runs f's corners in the opposite order
+    const int32_t* a = &fv_[3 * f];
+    const int32_t* b = &fv_[3 * g];
+    for (int k = 0; k < 3; ++k)
+      if (b[k] == a[0]) return b[(k + 1) % 3] == a[2] && b[(k + 2) % 3] == a[1];
+    return false;
+  };
+  std::vector<int32_t> twin_face(nf, kNone);
+  std::vector<uint8_t> multiple(nf, 0);
+  for (int32_t f = 0; f < nf; ++f) {
+    if (!face_alive_[f]) continue;
+    for (int32_t g : vertex_faces_[fv_[3 * f]]) {
+      if (g == f || !same_corners(f, g)) continue;
+      if (twin_face[f] != kNone && twin_face[f] != g) multiple[f] = 1;
+      twin_face[f] = g;
+    }
+  }
+  std::vector<int32_t> twin_vertex(p_.size(), kNone);
+  for (int32_t g = 0; g < nf; ++g) {
+    const int32_t f = twin_face[g];
+    if (f == kNone || f > g || multiple[f] || multiple[g] || !reversed(f, g)) continue;
+    if (!mesh_.face_materials.empty() && mesh_.face_materials[f] != mesh_.face_materials[g])
+      continue;
+    for (int k = 0; k < 3; ++k) {
+      const int32_t v = fv_[3 * g + k];
+      if (twin_vertex[v] == kNone) {
+        twin_vertex[v] = static_cast<int32_t>(p_.size());
+        p_.push_back(p_[v]);
+        rep_.push_back(rep_[v]);
+        vertex_faces_.emplace_back();
+      }
+      auto& fs = vertex_faces_[v];
+      fs.erase(std::find(fs.begin(), fs.end(), g));
+      fv_[3 * g + k] = twin_vertex[v];
+      vertex_faces_[twin_vertex[v]].push_back(g);
+    }
+    ++result_->back_to_back_faces;
+  }
 }
 
 void Simplifier::classify() {
   const int32_t nw = static_cast<int32_t>(p_.size());
-  const int32_t nf = mesh_.num_faces();
-  struct HalfEdge {
-    uint64_t key;
-    int32_t face;
-  };
-  std::vector<HalfEdge> he;
-  he.reserve(3 * static_cast<size_t>(nf));
-  for (int32_t f = 0; f < nf; ++f) {
-    if (!face_alive_[f]) continue;
-    for (int c = 0; c < 3; ++c) {
-      const uint32_t a = static_cast<uint32_t>(fv_[3 * f + c]);
-      const uint32_t b = static_cast<uint32_t>(fv_[3 * f + (c + 1) % 3]);
-      he.push_back({(static_cast<uint64_t>(std::min(a, b)) << 32) | std::max(a, b), f});
-    }
-  }
-  std::sort(he.begin(), he.end(), [](const HalfEdge& x, const HalfEdge& y) {
-    return x.key < y.key || (x.key == y.key && x.face < y.face);
-  });
   std::vector<int32_t> n_boundary(nw, 0), n_seam(nw, 0);
   auto mark_special = [&](int32_t f, int32_t a, int32_t b) {
     const int ka = corner_of(f, a), kb = corner_of(f, b);
     special_half_edges_.push_back({f, (ka + 1) % 3 == kb ? ka : kb});
   };
   std::vector<uint8_t> nonmanifold(nw, 0);
-  for (size_t i = 0; i < he.size();) {
-    size_t j = i + 1;
-    while (j < he.size() && he[j].key == he[i].key) ++j;
-    const int32_t a = static_cast<int32_t>(he[i].key >> 32);
-    const int32_t b = static_cast<int32_t>(he[i].key & 0xffffffffu);
-    const size_t n = j - i;
-    if (n == 1) {
-      ++n_boundary[a];
-      ++n_boundary[b];
-      mark_special(he[i].face, a, b);
-    } else if (n >= 3) {
-      nonmanifold[a] = nonmanifold[b] = 1;
-      ++result_->nonmanifold_edges;
-    } else {
-      const int32_t f = he[i].face, g = he[i + 1].face;
-      if (fw_[3 * f + corner_of(f, a)] != fw_[3 * g + corner_of(g, a)] ||
-          fw_[3 * f + corner_of(f, b)] != fw_[3 * g + corner_of(g, b)]) {
-        ++n_seam[a];
-        ++n_seam[b];
-        mark_special(f, a, b);
-        mark_special(g, a, b);
-      }
-    }
-    i = j;
-  }
-  // A vertex whose faces form more than one fan (two cones touching at a point) is non-manifold
-  // too: union the faces around v that share an edge (v, x).
+  // Per vertex v, the (other corner, face slot) pairs of its faces, sorted: a run of one other
+  // corner u is the face set of edge (v, u). Each edge is classified at its lower vertex, so when
+  // v's kind is decided every edge of v has been seen. A vertex whose faces form more than one fan
+  // (two cones touching at a point) is non-manifold too: union the faces that share an edge.
   std::vector<std::pair<int32_t, int32_t>> others;
   std::vector<int32_t> parent;
   auto find = [&](int32_t x) {
@@ -276,6 +342,7 @@ void Simplifier::classify() {
     return x;
   };
   kind_.assign(nw, Kind::kManifold);
+  lock_reason_.assign(nw, kLockNone);
   for (int32_t v = 0; v < nw; ++v) {
     const auto& faces = vertex_faces_[v];
     if (faces.empty()) {
@@ -287,6 +354,33 @@ void Simplifier::classify() {
       for (int c = 0; c < 3; ++c)
         if (fv_[3 * faces[i] + c] != v) others.push_back({fv_[3 * faces[i] + c], i});
     std::sort(others.begin(), others.end());
+    for (size_t i = 0; i < others.size();) {
+      size_t j = i + 1;
+      while (j < others.size() && others[j].first == others[i].first) ++j;
+      const int32_t a = v, b = others[i].first;
+      if (b > a) {
+        const size_t n = j - i;
+        const int32_t f = faces[others[i].second];
+        if (n == 1) {
+          ++n_boundary[a];
+          ++n_boundary[b];
+          mark_special(f, a, b);
+        } else if (n >= 3) {
+          nonmanifold[a] = nonmanifold[b] = 1;
+          ++result_->nonmanifold_edges;
+        } else {
+          const int32_t g = faces[others[i + 1].second];
+          if (fw_[3 * f + corner_of(f, a)] != fw_[3 * g + corner_of(g, a)] ||
+              fw_[3 * f + corner_of(f, b)] != fw_[3 * g + corner_of(g, b)]) {
+            ++n_seam[a];
+            ++n_seam[b];
+            mark_special(f, a, b);
+            mark_special(g, a, b);
+          }
+        }
+      }
+      i = j;
+    }
     parent.resize(faces.size());
     std::iota(parent.begin(), parent.end(), 0);
     for (size_t i = 1; i < others.size(); ++i)
@@ -304,7 +398,13 @@ void Simplifier::classify() {
       k = Kind::kCurve;
     }
     kind_[v] = k;
-    if (k == Kind::kLocked) ++result_->locked_vertices;
+    if (k == Kind::kLocked) {
+      ++result_->locked_vertices;
+      lock_reason_[v] = nonmanifold[v] || fans > 1 ? kLockNonmanifold
+                        : n_seam[v] == 0           ? kLockBoundary
+                        : n_boundary[v] == 0       ? kLockSeam
+                                                   : kLockBoth;
+    }
   }
 }
 
@@ -346,15 +446,18 @@ void Simplifier::build_quadrics() {
     }
   }
   wq_.assign(wedges_.size(), AttributeQuadric());
+  wedge_area_.assign(wedges_.size(), 0.0);
+  wedge_weighted_area_.assign(wedges_.size(), 0.0);
   for (int32_t f = 0; f < nf; ++f) {
     if (!face_alive_[f] || !(area[f] > 0)) continue;
     Vector5d q[3];
     for (int c = 0; c < 3; ++c) q[c] = x5(p_[fv_[3 * f + c]], wedges_[fw_[3 * f + c]].uv);
     const AttributeQuadric qf = AttributeQuadric::from_triangle(q[0], q[1], q[2], area[f]);
     for (int c = 0; c < 3; ++c) {
-      AttributeQuadric w = qf;
-      w *= weight_[fv_[3 * f + c]];
-      wq_[fw_[3 * f + c]] += w;
+      const int32_t w = fw_[3 * f + c];
+      wq_[w].add_scaled(qf, weight_[fv_[3 * f + c]]);
+      wedge_area_[w] += area[f];
+      wedge_weighted_area_[w] += area[f] * weight_[fv_[3 * f + c]];
     }
   }
   // Seams, material boundaries and open boundaries: a plane through the edge, perpendicular to
@@ -370,16 +473,9 @@ void Simplifier::build_quadrics() {
     if (!(len > 0)) continue;
     m /= len;
     const double d = -m.dot(p_[a]);
-    AttributeQuadric q;
-    q.a.topLeftCorner<3, 3>() = m * m.transpose();
-    q.b.head<3>() = d * m;
-    q.c = d * d;
-    q *= kSpecialEdgeWeight * e.squaredNorm();
-    for (int j : {k, (k + 1) % 3}) {
-      AttributeQuadric w = q;
-      w *= weight_[fv_[3 * f + j]];
-      wq_[fw_[3 * f + j]] += w;
-    }
+    const AttributeQuadric q =
+        AttributeQuadric::from_plane(m, d, kSpecialEdgeWeight * e.squaredNorm());
+    for (int j : {k, (k + 1) % 3}) wq_[fw_[3 * f + j]].add_scaled(q, weight_[fv_[3 * f + j]]);
   }
 }
 
@@ -427,8 +523,7 @@ bool Simplifier::segment_collapse(int32_t r, int32_t s, const std::vector<double
   cur_merge_ = c->merge;
   c->alternatives.clear();
   for (double t : ts) c->alternatives.push_back({segment_cost(r, s, t, endpoint), t});
-  std::stable_sort(c->alternatives.begin(), c->alternatives.end(),
-                   [](const auto& x, const auto& y) { return x.first < y.first; });
+  sort_by_cost(&c->alternatives);
   const auto best = c->alternatives.front();
   c->alternatives.erase(c->alternatives.begin());
   place_on_segment(best.second, best.first, c);
@@ -441,8 +536,7 @@ void Simplifier::segment_alternatives(Collapse* c) {
   c->alternatives.clear();
   for (double t : {0.0, 0.5, 1.0})
     c->alternatives.push_back({segment_cost(c->r, c->s, t, false), t});
-  std::stable_sort(c->alternatives.begin(), c->alternatives.end(),
-                   [](const auto& x, const auto& y) { return x.first < y.first; });
+  sort_by_cost(&c->alternatives);
   c->optimal = false;
 }
 
@@ -497,11 +591,21 @@ bool Simplifier::evaluate(int32_t a, int32_t b, Collapse* c) {
     }
     if (!found) c->merge.push_back({wr, ws});
   }
-  wedges_of(r, &tmp_b_);
-  for (int32_t w : tmp_b_) {
-    bool found = false;
-    for (const auto& m : c->merge) found |= m.first == w;
-    if (!found) return false;
+  if (kind_[r] != Kind::kManifold) {  // a manifold vertex has one wedge, on every face
+    wedges_of(r, &tmp_b_);
+    for (int32_t w : tmp_b_) {
+      bool found = false;
+      for (const auto& m : c->merge) found |= m.first == w;
+      if (!found) return false;
+    }
+  }
+  {
+    double area = 0.0, weighted = 0.0;
+    for (const auto& [wr, ws] : c->merge) {
+      area += wedge_area_[wr] + wedge_area_[ws];
+      weighted += wedge_weighted_area_[wr] + wedge_weighted_area_[ws];
+    }
+    c->w_eff = area > 0.0 ? weighted / area : 1.0;
   }
   if (mode == kOptimal) {
     if (c->merge.size() != 1) return false;
@@ -543,20 +647,17 @@ bool Simplifier::valid(const Collapse& c) {
     for (int k = 0; k < 3; ++k)
       if (fv_[3 * f + k] != r && fv_[3 * f + k] != s) tmp_c_.push_back(fv_[3 * f + k]);
   std::sort(tmp_c_.begin(), tmp_c_.end());
-  if (++stamp_ == 0) {
-    std::fill(mark_.begin(), mark_.end(), 0u);
-    stamp_ = 1;
-  }
+  const uint32_t st = next_stamp();
   for (int32_t f : vertex_faces_[r]) {
     if (!face_alive_[f]) continue;
-    for (int k = 0; k < 3; ++k) mark_[fv_[3 * f + k]] = stamp_;
+    for (int k = 0; k < 3; ++k) mark_[fv_[3 * f + k]] = st;
   }
   tmp_b_.clear();
   for (int32_t f : vertex_faces_[s]) {
     if (!face_alive_[f]) continue;
     for (int k = 0; k < 3; ++k) {
       const int32_t x = fv_[3 * f + k];
-      if (x != r && x != s && mark_[x] == stamp_) tmp_b_.push_back(x);
+      if (x != r && x != s && mark_[x] == st) tmp_b_.push_back(x);
     }
   }
   std::sort(tmp_b_.begin(), tmp_b_.end());
@@ -655,7 +756,11 @@ void Simplifier::apply(const Collapse& c) {
     }
   }
   p_[s] = c.position;
-  for (const auto& [wr, ws] : c.merge) wq_[ws] += wq_[wr];
+  for (const auto& [wr, ws] : c.merge) {
+    wq_[ws] += wq_[wr];
+    wedge_area_[ws] += wedge_area_[wr];
+    wedge_weighted_area_[ws] += wedge_weighted_area_[wr];
+  }
   for (const auto& [ws, uv] : c.new_uv) wedges_[ws].uv = uv;
   for (int32_t f : vertex_faces_[r]) {
     if (!face_alive_[f]) continue;
@@ -673,22 +778,20 @@ void Simplifier::apply(const Collapse& c) {
   auto& fs = vertex_faces_[s];
   fs.erase(std::remove_if(fs.begin(), fs.end(), [&](int32_t f) { return !face_alive_[f]; }),
            fs.end());
+  // The apexes of the removed faces drop them too, so every face list holds live faces only.
+  for (int32_t f : tmp_a_)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t x = fv_[3 * f + k];
+      if (x == r || x == s) continue;
+      auto& fx = vertex_faces_[x];
+      fx.erase(std::remove(fx.begin(), fx.end(), f), fx.end());
+    }
   std::vector<int32_t>().swap(vertex_faces_[r]);
   ++version_[r];
-  // A locked s neither moves nor changes the cost of its other edges (a collapse into s costs
-  // what the removed vertex adds): its queued edges stay valid.
+  // A locked s neither moves nor changes the cost of its other edges: its queued edges stay valid.
   if (kind_[s] != Kind::kLocked) ++version_[s];
   result_->max_cost = std::max(result_->max_cost, c.cost);
   ++result_->collapses;
-}
-
-void Simplifier::push_edges(int32_t v) {
-  std::vector<int32_t> nb;
-  neighbors(v, &nb);
-  Collapse c;
-  for (int32_t u : nb) {
-    if (evaluate(v, u, &c)) heap_.push({c.cost, v, u, version_[v], version_[u]});
-  }
 }
 
 constexpr int kMaxPasses = 16;  // queue rebuilds; later passes rarely find more than a few
@@ -697,23 +800,24 @@ void Simplifier::run(int64_t target) {
   classify();
   build_quadrics();
   const int32_t nw = static_cast<int32_t>(p_.size());
-  Collapse c, c2;
+  Collapse c;
   std::vector<int32_t> nb;
   for (int pass = 0; face_count_ > target && pass < kMaxPasses; ++pass) {
-    heap_ = {};
+    heap_.clear();
     for (int32_t v = 0; v < nw; ++v) {
       if (vertex_faces_[v].empty()) continue;
       neighbors(v, &nb);
       for (int32_t u : nb) {
         if (u < v) continue;
-        if (evaluate(v, u, &c)) heap_.push({c.cost, v, u, version_[v], version_[u]});
+        if (evaluate(v, u, &c)) heap_push(key(c.cost, c), v, u);
       }
     }
     int64_t done = 0;
     while (!heap_.empty() && face_count_ > target) {
-      const HeapEntry e = heap_.top();
-      heap_.pop();
-      if (version_[e.a] != e.va || version_[e.b] != e.vb) continue;
+      std::pop_heap(heap_.begin(), heap_.end());
+      const HeapEntry e = heap_.back();
+      heap_.pop_back();
+      if (version_[e.a] != e.va || version_[e.b] != e.vb) continue;  // superseded
       if (vertex_faces_[e.a].empty() || vertex_faces_[e.b].empty()) continue;
       if (!evaluate(e.a, e.b, &c)) continue;
       bool ok = valid(c);
@@ -722,29 +826,65 @@ void Simplifier::run(int64_t target) {
       // next queued collapse goes back into the queue at its cost.
       for (size_t i = 0; !ok && i < c.alternatives.size(); ++i) {
         const auto [cost, t] = c.alternatives[i];
-        if (!heap_.empty() && cost > heap_.top().cost) {
-          heap_.push({cost, e.a, e.b, e.va, e.vb});
+        if (!heap_.empty() && key(cost, c) > heap_.front().cost) {
+          heap_push(key(cost, c), e.a, e.b);
           break;
         }
         place_on_segment(t, cost, &c);
         ok = valid(c);
       }
       if (!ok) continue;
-      if (kind_[c.s] == Kind::kLocked) neighbors(c.r, &nb);
+      const bool locked = kind_[c.s] == Kind::kLocked;
+      if (locked) neighbors(c.r, &nb);
       apply(c);
       ++done;
-      if (kind_[c.s] == Kind::kLocked) {
-        for (int32_t u : nb)
-          if (u != c.s && evaluate(c.s, u, &c2))
-            heap_.push({c2.cost, c.s, u, version_[c.s], version_[u]});
-      } else {
-        push_edges(c.s);
-      }
+      // Every edge at s changes cost (eagerly re-evaluated: costs are not monotone when the
+      // placement falls back to the segment candidates). A locked s neither moves nor changes the
+      // cost of its other edges (a collapse into s costs what the removed vertex adds), so only
+      // the edges it took over from r are new.
+      if (!locked) neighbors(c.s, &nb);
+      const int32_t sv = c.s;
+      for (int32_t u : nb)
+        if (u != sv && evaluate(sv, u, &c)) heap_push(key(c.cost, c), sv, u);
     }
     ++result_->passes;
     if (done == 0) break;
   }
+  if (face_count_ > target) explain_stop(&nb);
   output(target);
+}
+
+// Why the target was not reached: the locked vertices left, and for every edge left, the first
+// check that stops its collapse. O(#E) evaluations, once.
+void Simplifier::explain_stop(std::vector<int32_t>* nb) {
+  auto& d = result_->stop_detail;
+  Collapse c;
+  for (int32_t v = 0; v < static_cast<int32_t>(p_.size()); ++v) {
+    if (vertex_faces_[v].empty()) continue;
+    ++d.vertices;
+    d.locked_boundary += lock_reason_[v] == kLockBoundary;
+    d.locked_seam += lock_reason_[v] == kLockSeam;
+    d.locked_both += lock_reason_[v] == kLockBoth;
+    d.locked_nonmanifold += lock_reason_[v] == kLockNonmanifold;
+    neighbors(v, nb);
+    for (int32_t u : *nb) {
+      if (u < v) continue;
+      ++d.edges;
+      if (kind_[u] == Kind::kLocked && kind_[v] == Kind::kLocked) {
+        ++d.edges_locked;
+      } else if (!evaluate(v, u, &c)) {
+        ++d.edges_constrained;
+      } else {
+        bool ok = valid(c);
+        if (!ok && c.optimal) segment_alternatives(&c);
+        for (size_t i = 0; !ok && i < c.alternatives.size(); ++i) {
+          place_on_segment(c.alternatives[i].second, c.alternatives[i].first, &c);
+          ok = valid(c);
+        }
+        d.edges_invalid += !ok;  // a valid one is left only when the passes ran out
+      }
+    }
+  }
 }
 
 void Simplifier::output(int64_t target) {
@@ -785,19 +925,31 @@ void Simplifier::output(int64_t target) {
   }
   const int64_t got = out.num_faces();
   result_->stop_reason = got <= target ? StopReason::kTargetReached : StopReason::kNoValidCollapse;
-  char buf[512];
+  char buf[1024];
   if (result_->stop_reason == StopReason::kTargetReached) {
     std::snprintf(buf, sizeof buf, "simplified %lld -> %lld faces (target %lld)",
                   static_cast<long long>(result_->input_faces), static_cast<long long>(got),
                   static_cast<long long>(target));
   } else {
-    std::snprintf(buf, sizeof buf,
-                  "stopped at %lld faces (target %lld): every remaining collapse would move a UV "
-                  "seam, material boundary or locked boundary, or fold or pinch the surface "
-                  "(%lld of %zu vertices locked, %lld non-manifold edges)",
-                  static_cast<long long>(got), static_cast<long long>(target),
-                  static_cast<long long>(result_->locked_vertices), p_.size(),
-                  static_cast<long long>(result_->nonmanifold_edges));
+    const auto& d = result_->stop_detail;
+    const int64_t locked = d.locked_boundary + d.locked_seam + d.locked_both + d.locked_nonmanifold;
+    std::snprintf(
+        buf, sizeof buf,
+        "stopped at %lld faces (target %lld, %.1f %% over): of the %lld vertices left, "
+        "%lld are locked (%lld on open boundaries, %lld UV-seam or material corners and "
+        "ends, %lld where a seam meets a boundary, %lld non-manifold); of the %lld edges "
+        "left, %lld join two locked vertices, %lld would move a seam, material or "
+        "boundary curve off itself, %lld would fold, flip or pinch the surface%s",
+        static_cast<long long>(got), static_cast<long long>(target),
+        100.0 * static_cast<double>(got - target) / static_cast<double>(target),
+        static_cast<long long>(d.vertices), static_cast<long long>(locked),
+        static_cast<long long>(d.locked_boundary), static_cast<long long>(d.locked_seam),
+        static_cast<long long>(d.locked_both), static_cast<long long>(d.locked_nonmanifold),
+        static_cast<long long>(d.edges), static_cast<long long>(d.edges_locked),
+        static_cast<long long>(d.edges_constrained), static_cast<long long>(d.edges_invalid),
+        opt_.lock_boundary && d.locked_boundary + d.locked_both > 0
+            ? " (unlocking the boundary lets its vertices slide)"
+            : "");
   }
   result_->message = buf;
 
@@ -847,14 +999,28 @@ SimplifyResult simplify(const TexturedMesh& mesh, const SimplifyOptions& options
       }
     }
   }
-  if (!(options.strength >= 0.0) || !(options.uv_weight > 0.0)) {
-    throw InvalidInputError(where + ": strength must be >= 0 and uv_weight > 0");
+  if (!(options.strength >= 0.0) || !(options.uv_weight > 0.0) ||
+      !(options.hausdorff_guard >= 0.0)) {
+    throw InvalidInputError(where +
+                            ": strength and hausdorff_guard must be >= 0 and uv_weight > 0");
   }
   validate(mesh);
   SimplifyResult result;
   result.input_faces = nf;
   result.target_faces = target;
-  Simplifier s(mesh, options, &result);
+  double cap = std::numeric_limits<double>::infinity();
+  if (!options.saliency.empty() && options.hausdorff_guard > 0.0) {
+    // The guard's probe: the plain run to the same target; its largest collapse cost bounds the
+    // unweighted cost of the weighted run's collapses (until nothing under the bound is left).
+    SimplifyOptions plain = options;
+    plain.saliency.clear();
+    SimplifyResult probe;
+    Simplifier p(mesh, plain, &probe);
+    p.run(target);
+    cap = options.hausdorff_guard * probe.max_cost;
+    result.guard_cap = cap;
+  }
+  Simplifier s(mesh, options, &result, cap);
   s.run(target);
   if (target >= nf) {
     result.stop_reason = StopReason::kNothingToDo;

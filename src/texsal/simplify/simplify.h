@@ -4,6 +4,11 @@
 // (welded position, UV, material) triple, so a vertex on a UV seam or material boundary has one
 // wedge per side and each side keeps its own UV. Topology is taken on welded positions (weld.h).
 //
+// Back-to-back duplicate faces (a face and its reverse on the same welded vertices: a
+// double-sided sheet) would make the whole sheet non-manifold; the later face of each pair gets
+// copies of its vertices instead, so each side is a manifold layer of its own, joined to the other
+// at the (locked) rim.
+//
 // Vertex kinds (as in meshoptimizer), from the "special" edges at a vertex (an edge is special if
 // it is a boundary edge, or its two faces use different wedges at either end: a UV seam or a
 // material boundary):
@@ -19,8 +24,11 @@
 // A collapse (r -> s) is taken only if it keeps the link condition (no new non-manifold edge, no
 // duplicate face), turns no face normal by more than acos(min_normal_cos) nor leaves one more
 // than 90 degrees from its input face, creates no face of near-zero area, and flips no UV
-// triangle. Priority queue with lazy deletion, rebuilt when it runs dry (up to 16 passes).
-// Cost O(#F log #F) on meshes of bounded valence; single-threaded.
+// triangle. Priority queue with lazy deletion (a collapse re-evaluates the edges at its surviving
+// vertex at once: their costs need not grow, since a placement that falls back to the segment
+// candidates depends on where the vertices are), rebuilt when it runs dry (up to 16 passes).
+// Cost O(#F log #F) on meshes of bounded valence; single-threaded; ~10-30 us per collapse
+// (bench/simplify_bench.cpp). With saliency and a Hausdorff guard, one more plain run.
 #pragma once
 
 #include <cstdint>
@@ -35,6 +43,8 @@ namespace texsal {
 /// Default saliency strength: a vertex of normalised saliency s in [0, 1] gets the importance
 /// weight 1 + kDefaultSaliencyStrength * s (see SimplifyOptions::strength).
 inline constexpr double kDefaultSaliencyStrength = 24.0;
+/// Default SimplifyOptions::hausdorff_guard.
+inline constexpr double kDefaultHausdorffGuard = 0.0;
 
 struct SimplifyOptions {
   /// Target face count; if < 0, `target_ratio` * #F (rounded) is used.
@@ -46,11 +56,16 @@ struct SimplifyOptions {
   /// the area-weighted mean s_v of its faces, and the importance weight
   ///   w_v = 1 + strength * s_v,
   /// which multiplies every quadric the vertex gathers (so collapses there cost w_v times more,
-  /// continuously; no threshold). With quadric error ~ h^4 for edge length h on a curved
-  /// surface, a weight w makes edges there about w^(1/4) times shorter: 25 gives ~2.2x. The
-  /// default 24 is the smallest round value that met the goal on the shared meshes
-  /// (saliency-weighted RMS <= 0.7x plain at equal face count, Hausdorff <= 1.3x; bench/
-  /// simplify_bench.cpp: 12 gave 0.72x / 1.16x, 24 gave 0.68x / 1.20x).
+  /// continuously; no threshold). A collapse's quadric cost on a curved surface grows as
+  /// area x distance^2 ~ h^6 for edge length h, and the greedy order equalises w h^6: edges
+  /// come out w^(1/6) times shorter, faces w^(1/3) times denser (25: 1.7x, 2.9x). Weights
+  /// proportional to s are what minimise the saliency-weighted squared error for a given face
+  /// count (density ~ (s curvature^2)^(1/3)); the 1 keeps non-salient parts from being emptied.
+  /// Default 24: of 12, 24 and 48 (and 96 with a Hausdorff guard) none meets the goal
+  /// (saliency-weighted RMS <= 0.7x plain and Hausdorff <= 1.3x plain, at equal face count) on
+  /// clearly more rows of bench/simplify_bench.cpp; 24 has the mean sal-RMS ratio under 0.7x.
+  /// That goal is out of reach on most shared meshes for a map as spread out as the bench's (the
+  /// bench prints a density-model bound per mesh; docs/simplify.md).
   std::vector<float> saliency;
   double strength = kDefaultSaliencyStrength;
   /// Weight of UV against position in the quadric, with positions measured in bounding-box
@@ -62,6 +77,15 @@ struct SimplifyOptions {
   bool lock_boundary = true;
   /// A collapse is rejected if a face normal turns by more than acos(min_normal_cos).
   double min_normal_cos = 0.2;
+  /// Hausdorff guard (with saliency only; 0, the default, turns it off): a plain run to the same
+  /// target first (the probe) gives its largest collapse cost c0; the weighted run then takes a
+  /// collapse whose unweighted cost (its cost over the merged wedges' area-weighted importance)
+  /// exceeds hausdorff_guard x c0 only once no collapse under that bound is left. Costs are area x
+  /// squared distance, so 1.69 = 1.3^2 aims at a Hausdorff distance ~1.3x the plain one at most.
+  /// Measured (docs/simplify.md): with 1.69, Hausdorff <= 1.3x plain on 20 of 22 bench rows
+  /// instead of 15, but sal-RMS <= 0.7x on 5 instead of 11: it trades the weighting's gain for
+  /// a bounded worst case. Costs one extra plain run (~1.8x the time).
+  double hausdorff_guard = kDefaultHausdorffGuard;
 };
 
 enum class StopReason {
@@ -91,7 +115,23 @@ struct SimplifyResult {
   int64_t dropped_collapsed_faces = 0;  ///< input faces with a repeated welded vertex (removed)
   int64_t locked_vertices = 0;          ///< welded vertices of kind locked
   int64_t nonmanifold_edges = 0;        ///< input edges with 3+ faces (their vertices locked)
-  double max_cost = 0.0;                ///< largest quadric cost taken (diagonal^2 units)
+  /// Faces that repeat another face reversed (a double-sided sheet): simplified as a second
+  /// layer of their own (see simplify.cpp), so they do not count as non-manifold.
+  int64_t back_to_back_faces = 0;
+  double max_cost = 0.0;   ///< largest quadric cost taken (diagonal^2 units)
+  double guard_cap = 0.0;  ///< the Hausdorff guard's bound on unweighted cost (0: no guard)
+  /// When the target is not reached: what is left and why no collapse is (zeros otherwise).
+  struct StopDetail {
+    int64_t vertices = 0;            ///< welded vertices left
+    int64_t locked_boundary = 0;     ///< of them locked on an open boundary (lock_boundary)
+    int64_t locked_seam = 0;         ///< locked seam or material-boundary corners and ends
+    int64_t locked_both = 0;         ///< locked where a seam meets an open boundary
+    int64_t locked_nonmanifold = 0;  ///< locked on non-manifold edges or fans
+    int64_t edges = 0;               ///< edges left
+    int64_t edges_locked = 0;        ///< joining two locked vertices
+    int64_t edges_constrained = 0;   ///< would move a seam, material or boundary curve off itself
+    int64_t edges_invalid = 0;       ///< would fold, flip, pinch or duplicate faces
+  } stop_detail;
   /// One line for the user: what was reached and, if the target was not, why.
   std::string message;
 };
