@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/canvas.h"
 #include "cli/commands.h"
 #include "texsal/mesh/atomic_file.h"
 #include "texsal/mesh/error.h"
@@ -94,72 +95,6 @@ nlohmann::json comparison_json(const std::vector<PairComparison>& v) {
 }
 
 // ---- plot ---------------------------------------------------------------------------------
-// A 3x5 pixel font for the few characters the plot needs (scaled up when drawn).
-const char* glyph(char c) {
-  switch (c) {
-    case '0':
-      return "111101101101111";
-    case '1':
-      return "010110010010111";
-    case '2':
-      return "111001111100111";
-    case '3':
-      return "111001111001111";
-    case '4':
-      return "101101111001001";
-    case '5':
-      return "111100111001111";
-    case '6':
-      return "111100111101111";
-    case '7':
-      return "111001001001001";
-    case '8':
-      return "111101111101111";
-    case '9':
-      return "111101111001111";
-    case '.':
-      return "000000000000010";
-    case '%':
-      return "101001010100101";
-    case 'K':
-      return "101101110101101";
-    case 'V':
-      return "101101101101010";
-    case 'P':
-      return "111101111100100";
-    default:
-      return "000000000000000";
-  }
-}
-
-struct Canvas {
-  int w, h;
-  std::vector<uint8_t> px;
-  Canvas(int width, int height)
-      : w(width), h(height), px(static_cast<size_t>(width) * height * 3, 255) {}
-  void set(int x, int y, std::array<uint8_t, 3> c) {
-    if (x < 0 || y < 0 || x >= w || y >= h) return;
-    uint8_t* p = &px[(static_cast<size_t>(y) * w + x) * 3];
-    p[0] = c[0];
-    p[1] = c[1];
-    p[2] = c[2];
-  }
-  void rect(int x0, int y0, int x1, int y1, std::array<uint8_t, 3> c) {
-    for (int y = std::min(y0, y1); y <= std::max(y0, y1); ++y)
-      for (int x = std::min(x0, x1); x <= std::max(x0, x1); ++x) set(x, y, c);
-  }
-  void text(int x, int y, const std::string& s, int scale, std::array<uint8_t, 3> c) {
-    for (char ch : s) {
-      const char* g = glyph(ch);
-      for (int r = 0; r < 5; ++r)
-        for (int k = 0; k < 3; ++k)
-          if (g[r * 3 + k] == '1')
-            rect(x + k * scale, y + r * scale, x + (k + 1) * scale - 1, y + (r + 1) * scale - 1, c);
-      x += 4 * scale;
-    }
-  }
-};
-
 /// Bars: pooled P per q for curvature (blue, "K") and colour variance (orange, "V") with their
 /// confidence intervals; dots: the per-mesh values; dashed line: chance (0.5).
 std::vector<uint8_t> render_plot(const std::vector<MeshStatistics>& meshes,
