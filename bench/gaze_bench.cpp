@@ -1,17 +1,30 @@
 // Gaze pipeline throughput on the dataset-sized mesh (32,868 faces, bench_util.h lat_long_sphere)
-// with 2 threads: Embree ray casting alone (incoherent study-like rays), log parsing, and end to
-// end (rays + I-VT + cone kernel with occlusion) on simulated observers; extrapolated to the
-// paper's study (30 participants x 100 meshes x 24 s x 120 Hz = 8.64 M samples).
+// on simulated observers, extrapolated to the paper's study (30 participants x 100 meshes x 24 s
+// x 120 Hz = 8.64 M samples):
+//   1. ray casting alone: each valid sample's ray into the turning mesh's frame, closest hit
+//      (the first stage of GazeProcessor::process), samples/s; plus random incoherent rays;
+//   2. log parsing, one thread and in parallel over the files;
+//   3. the stages of process() one by one (rays, I-VT, kernel) with their share of the time;
+//   4. end to end: logs read from disk (in parallel over files) + process_gaze (scene build,
+//      rays, I-VT, cone kernel with occlusion), samples/s and the study time it gives; and the
+//      `texsal gaze` command itself on the same logs (OBJ load, parsing, processing, every output
+//      file written);
+//   5. variants of the kernel (process_gaze only).
+// Every figure is the median of `runs` runs. The machine is shared: the load average is printed
+// with each section, and the per-CPU-second rate (user + system time of this process) tells what
+// `threads` dedicated cores would give.
 //
-//   build/bench/gaze_bench [participants=8] [threads=2]
+//   build/bench/gaze_bench [participants=30] [threads=2] [runs=5] [all|e2e|cone]
+//   ("e2e" stops after section 4, "cone" runs only the default cone kernel, for profiling)
+#include <unistd.h>
+
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
 #include <string>
 #include <thread>
-
-#include <unistd.h>
 
 #include <sys/resource.h>
 
@@ -20,34 +33,120 @@
 #include "texsal/gaze/gaze_maps.h"
 #include "texsal/gaze/simulator.h"
 #include "texsal/mesh/geometry.h"
+#include "texsal/mesh/mesh_io.h"
+#include "texsal/raycast/parallel.h"
 #include "texsal/raycast/scene.h"
 
 using namespace texsal;
 
 namespace {
-// CPU seconds of this process (user + system): a throughput per CPU-second is what 2 dedicated
-// cores would give, even when the machine is shared.
-double cpu_seconds() {
+
+// CPU seconds (user + system) of this process, or of its finished children.
+double cpu_seconds(int who = RUSAGE_SELF) {
   rusage u;
-  getrusage(RUSAGE_SELF, &u);
+  getrusage(who, &u);
   return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
+
+std::string load() {
+  double l[3] = {0, 0, 0};
+  if (getloadavg(l, 3) < 0) return "load n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "load %.2f %.2f %.2f", l[0], l[1], l[2]);
+  return buf;
+}
+
+struct Timing {
+  double wall = 0;  ///< median wall seconds
+  double cpu = 0;   ///< median CPU seconds
+};
+
+// Median wall and CPU time of `runs` runs of fn.
+template <typename Fn>
+Timing measure(int runs, Fn&& fn) {
+  std::vector<double> w, c;
+  for (int i = 0; i < runs; ++i) {
+    const double c0 = cpu_seconds();
+    w.push_back(bench::median_seconds(1, fn));
+    c.push_back(cpu_seconds() - c0);
+  }
+  std::sort(w.begin(), w.end());
+  std::sort(c.begin(), c.end());
+  return {w[w.size() / 2], c[c.size() / 2]};
+}
+
+std::vector<GazeLog> read_logs(const std::vector<std::string>& paths, int threads) {
+  std::vector<GazeLog> logs(paths.size());
+  parallel_chunks(static_cast<int64_t>(paths.size()), threads, 1, [&](int64_t b, int64_t e, int) {
+    for (int64_t i = b; i < e; ++i) logs[i] = read_gaze_log(paths[i]);
+  });
+  return logs;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int participants = argc > 1 ? std::atoi(argv[1]) : 8;
+  const int participants = argc > 1 ? std::atoi(argv[1]) : 30;
   const int threads = argc > 2 ? std::atoi(argv[2]) : 2;
+  const int runs = argc > 3 ? std::max(1, std::atoi(argv[3])) : 5;
+  const std::string only = argc > 4 ? argv[4] : "all";
   const double kStudySamples = 30.0 * 100 * 24 * 120;
   const TexturedMesh mesh = bench::lat_long_sphere();
-  std::printf("mesh: %d faces; %d threads; %u hardware threads\n", mesh.num_faces(), threads,
-              std::thread::hardware_concurrency());
+  std::printf("mesh: %d faces; %d threads; %u hardware threads; median of %d runs; %s\n",
+              mesh.num_faces(), threads, std::thread::hardware_concurrency(), runs, load().c_str());
 
-  // 1. Ray casting alone: 1 M rays from eyes 2.5-5 radii away at random points of the unit ball.
+  // Simulated study on the mesh, attention = a smooth band.
+  std::vector<float> attention(mesh.num_faces());
   {
-    RaycastDevice device("threads=" + std::to_string(threads));
-    const std::vector<float> local =
-        apply_normalization(mesh.positions, network_normalization(mesh.positions));
-    RaycastScene scene(device, local, mesh.faces, mesh.face_uvs, mesh.uvs);
+    const FaceGeometry g = compute_face_geometry(mesh.positions, mesh.faces);
+    for (int32_t f = 0; f < mesh.num_faces(); ++f)
+      attention[f] = 0.1f + std::exp(-std::pow(g.centers[3 * f + 1] - 0.3f, 2.f) / 0.08f);
+  }
+  SimulatorOptions sim;
+  sim.participants = participants;
+  const SimulatedStudy study = simulate_observers(mesh, attention, sim);
+  int64_t samples = 0, valid = 0;
+  for (const GazeLog& l : study.logs) {
+    samples += static_cast<int64_t>(l.samples.size());
+    valid += l.num_valid();
+  }
+  Stimulus stimulus = study.stimulus;
+  stimulus.source_path = "bench";
+  std::vector<std::string> names;
+  for (size_t p = 0; p < study.logs.size(); ++p) names.push_back("p" + std::to_string(p));
+  std::printf("simulated %d observers: %lld samples, %lld valid\n", participants,
+              static_cast<long long>(samples), static_cast<long long>(valid));
+  GazeOptions defaults;
+  defaults.threads = threads;
+
+  // 1. Ray casting alone.
+  double rays_cpu_per_sample = 0;
+  if (only != "cone") {
+    const GazeProcessor proc(mesh, stimulus, defaults);
+    std::atomic<int64_t> n_hit{0};
+    const Timing t = measure(runs, [&] {
+      n_hit = 0;
+      for (const GazeLog& log : study.logs) {
+        const int64_t n = static_cast<int64_t>(log.samples.size());
+        std::vector<Hit> hits(n);
+        parallel_chunks(n, threads, 2048, [&](int64_t b, int64_t e, int) {
+          int64_t h = 0;
+          for (int64_t i = b; i < e; ++i) {
+            if (!log.samples[i].valid) continue;
+            hits[i] = proc.scene().intersect(proc.local_ray(log.samples[i]));
+            h += hits[i].face != kNone;
+          }
+          n_hit += h;
+        });
+      }
+    });
+    rays_cpu_per_sample = t.cpu / samples;
+    std::printf(
+        "ray casting alone (study rays, %.0f%% of valid hit): %.2f M samples/s wall, %.2f M per "
+        "CPU-second; %s\n",
+        100.0 * n_hit / valid, samples / t.wall / 1e6, samples / t.cpu / 1e6, load().c_str());
+
+    const RaycastScene& scene = proc.scene();
     std::mt19937 rng(1);
     std::normal_distribution<float> g(0.f, 1.f);
     std::uniform_real_distribution<float> u(2.5f, 5.f);
@@ -59,77 +158,134 @@ int main(int argc, char** argv) {
     RaycastOptions opt;
     opt.threads = threads;
     std::vector<Hit> hits;
-    const double t = bench::median_seconds(5, [&] { hits = scene.intersect(rays, opt); });
-    int64_t n_hit = 0;
-    for (const Hit& h : hits) n_hit += h.face != kNone;
-    std::printf("ray casting alone: %.2f M rays/s (%.0f%% hit), %.2f M rays/s per thread\n",
-                rays.size() / t / 1e6, 100.0 * n_hit / rays.size(),
-                rays.size() / t / 1e6 / threads);
+    const Timing ti = measure(runs, [&] { hits = scene.intersect(rays, opt); });
     std::vector<uint8_t> occ;
-    const double to = bench::median_seconds(5, [&] { occ = scene.occluded(rays, opt); });
-    std::printf("occlusion alone:   %.2f M rays/s (packets of 16, incoherent)\n",
-                rays.size() / to / 1e6);
+    const Timing to = measure(runs, [&] { occ = scene.occluded(rays, opt); });
+    std::printf(
+        "random incoherent rays: closest hit %.2f M rays/s, occlusion %.2f M rays/s (packets of "
+        "16)\n",
+        rays.size() / ti.wall / 1e6, rays.size() / to.wall / 1e6);
   }
 
-  // 2. Simulated study on the mesh, attention = a smooth band.
-  std::vector<float> attention(mesh.num_faces());
-  {
-    const FaceGeometry g = compute_face_geometry(mesh.positions, mesh.faces);
-    for (int32_t f = 0; f < mesh.num_faces(); ++f)
-      attention[f] = 0.1f + std::exp(-std::pow(g.centers[3 * f + 1] - 0.3f, 2.f) / 0.08f);
-  }
-  SimulatorOptions sim;
-  sim.participants = participants;
-  SimulatedStudy study;
-  const double t_sim =
-      bench::median_seconds(1, [&] { study = simulate_observers(mesh, attention, sim); });
-  int64_t samples = 0;
-  for (const GazeLog& l : study.logs) samples += static_cast<int64_t>(l.samples.size());
-  std::printf("simulated %d observers, %lld samples in %.2f s\n", participants,
-              static_cast<long long>(samples), t_sim);
-  study.stimulus.source_path = "bench";
-
-  // 3. Parsing: write the logs once, read them back.
+  // 2. Parsing: write the logs once, read them back.
   const std::string dir =
       (std::filesystem::temp_directory_path() / ("texsal-gaze-bench-" + std::to_string(::getpid())))
           .string();
   std::filesystem::create_directories(dir);
-  std::vector<std::string> names;
+  std::vector<std::string> paths;
   for (size_t p = 0; p < study.logs.size(); ++p) {
-    names.push_back("p" + std::to_string(p));
-    write_gaze_log(dir + "/" + names.back() + ".csv", study.logs[p]);
+    paths.push_back(dir + "/" + names[p] + ".csv");
+    write_gaze_log(paths.back(), study.logs[p]);
   }
-  const double t_read = bench::median_seconds(3, [&] {
-    for (const std::string& n : names) read_gaze_log(dir + "/" + n + ".csv");
-  });
-  std::filesystem::remove_all(dir);
-  std::printf("log parsing:       %.2f M samples/s (one thread)\n", samples / t_read / 1e6);
+  if (only != "cone") {
+    const Timing t1 = measure(runs, [&] { read_logs(paths, 1); });
+    const Timing tn = measure(runs, [&] { read_logs(paths, threads); });
+    std::printf(
+        "log parsing: %.2f M samples/s on one thread, %.2f M samples/s on %d (over files); %s\n",
+        samples / t1.wall / 1e6, samples / tn.wall / 1e6, threads, load().c_str());
+  }
 
-  // 4. End to end in memory: rays + I-VT + kernel.
-  for (const std::string kernel :
-       {"cone", "cone --visibility-reuse 0.03", "cone --visibility-reuse 0 (exact)",
-        "cone without occlusion (ablation)", "rays"}) {
-    GazeOptions opt;
-    opt.threads = threads;
+  // 3. Stages of process(): rays (section 1), I-VT, the rest (kernel + maps).
+  if (only != "cone") {
+    const Timing tivt = measure(runs, [&] {
+      for (const GazeLog& log : study.logs) {
+        const size_t n = log.samples.size();
+        std::vector<double> time(n);
+        std::vector<Eigen::Vector3d> dirs(n);
+        std::vector<uint8_t> v(n);
+        for (size_t i = 0; i < n; ++i) {
+          time[i] = log.samples[i].time_s;
+          dirs[i] = log.samples[i].valid ? log.samples[i].gaze_dir : Eigen::Vector3d::UnitZ();
+          v[i] = log.samples[i].valid;
+        }
+        classify_ivt(time, dirs, v, defaults.ivt);
+      }
+    });
+    // As process_gaze runs them: the logs in parallel, each on one thread.
+    const GazeProcessor proc(mesh, stimulus, defaults);
+    const Timing tproc = measure(runs, [&] {
+      parallel_chunks(static_cast<int64_t>(study.logs.size()), threads, 1,
+                      [&](int64_t b, int64_t e, int) {
+                        for (int64_t p = b; p < e; ++p) proc.process(study.logs[p], names[p], 1);
+                      });
+    });
+    const double total = tproc.cpu / samples;
+    const double ivt = tivt.cpu / samples;
+    std::printf(
+        "stages of process() per sample (CPU): total %.2f us = rays %.2f us (%.0f%%), I-VT %.2f "
+        "us (%.0f%%), kernel and maps %.2f us (%.0f%%); %s\n",
+        1e6 * total, 1e6 * rays_cpu_per_sample, 100 * rays_cpu_per_sample / total, 1e6 * ivt,
+        100 * ivt / total, 1e6 * (total - rays_cpu_per_sample - ivt),
+        100 * (total - rays_cpu_per_sample - ivt) / total, load().c_str());
+  }
+
+  // 4. End to end from the files.
+  {
+    GazeStudy result;
+    const Timing t = measure(runs, [&] {
+      const std::vector<GazeLog> logs = read_logs(paths, threads);
+      result = process_gaze(mesh, stimulus, logs, names, defaults);
+    });
+    int64_t kernel_samples = 0;
+    for (const auto& p : result.participants) kernel_samples += p.stats.kernel_samples;
+    const double rate = samples / t.wall, cpu_rate = samples / t.cpu;
+    std::printf(
+        "END TO END (parse + scene build + rays + I-VT + cone kernel, defaults, %d threads; "
+        "%.1f%% of samples in fixations):\n"
+        "  %.0f samples/s wall -> study of 8.64 M samples in %.0f s; %.0f samples per "
+        "CPU-second -> %.0f s on %d dedicated cores; %s\n",
+        threads, 100.0 * kernel_samples / samples, rate, kStudySamples / rate, cpu_rate,
+        kStudySamples / (cpu_rate * threads), threads, load().c_str());
+  }
+  // 4b. The command: mesh file, stimulus and logs on disk, every output written.
+  if (only != "cone") {
+    const std::string exe = TEXSAL_BINARY_PATH;
+    save_mesh(mesh, dir + "/mesh/sphere.obj");
+    stimulus.mesh = "mesh/sphere.obj";
+    write_stimulus(dir + "/stimulus.json", stimulus);
+    std::string cmd = exe + " gaze -q --threads " + std::to_string(threads) + " --stimulus " + dir +
+                      "/stimulus.json -o " + dir + "/out";
+    for (const std::string& p : paths) cmd += " " + p;
+    cmd += " > /dev/null";
+    std::vector<double> w, c;
+    for (int r = 0; r < runs; ++r) {
+      std::filesystem::remove_all(dir + "/out");
+      const double c0 = cpu_seconds(RUSAGE_CHILDREN);
+      w.push_back(bench::median_seconds(1, [&] {
+        if (std::system(cmd.c_str()) != 0) std::printf("texsal gaze failed: %s\n", cmd.c_str());
+      }));
+      c.push_back(cpu_seconds(RUSAGE_CHILDREN) - c0);
+    }
+    std::sort(w.begin(), w.end());
+    std::sort(c.begin(), c.end());
+    const double rate = samples / w[w.size() / 2], cpu_rate = samples / c[c.size() / 2];
+    std::printf(
+        "END TO END, the command (texsal gaze -o: OBJ load, parsing, processing, %zu+4 output "
+        "files):\n"
+        "  %.0f samples/s wall -> study in %.0f s; %.0f samples per CPU-second -> %.0f s on %d "
+        "dedicated cores; %s\n",
+        paths.size(), rate, kStudySamples / rate, cpu_rate, kStudySamples / (cpu_rate * threads),
+        threads, load().c_str());
+  }
+  std::filesystem::remove_all(dir);
+  if (only != "all") return 0;
+
+  // 5. Variants, process_gaze only.
+  for (const std::string kernel : {"cone --visibility-reuse 0.03", "cone --visibility-reuse 0",
+                                   "cone without occlusion (ablation)", "rays"}) {
+    GazeOptions opt = defaults;
     opt.kernel.type = kernel == "rays" ? KernelType::kRays : KernelType::kCone;
     opt.kernel.occlusion = kernel.find("without") == std::string::npos;
     if (kernel.find("0.03") != std::string::npos) opt.kernel.visibility_reuse_m = 0.03;
-    if (kernel.find("exact") != std::string::npos) opt.kernel.visibility_reuse_m = 0.0;
-    GazeStudy result;
-    const double c0 = cpu_seconds();
-    const double t = bench::median_seconds(
-        3, [&] { result = process_gaze(mesh, study.stimulus, study.logs, names, opt); });
-    const double cpu = (cpu_seconds() - c0) / 3;
-    int64_t kernel_samples = 0;
-    for (const auto& p : result.participants) kernel_samples += p.stats.kernel_samples;
-    const double rate = samples / t;
-    const double cpu_rate = samples / cpu;  // per CPU-second
+    if (kernel.find("reuse 0") != std::string::npos && kernel.find("0.03") == std::string::npos)
+      opt.kernel.visibility_reuse_m = 0.0;
+    const Timing t = measure(runs, [&] { process_gaze(mesh, stimulus, study.logs, names, opt); });
+    const double rate = samples / t.wall, cpu_rate = samples / t.cpu;
     std::printf(
-        "end to end, --kernel %s (scene build included), %.1f%% of samples in fixations:\n"
-        "  wall %.0f samples/s -> study of 8.64 M samples in %.0f s; CPU %.0f samples per "
-        "CPU-second -> %.0f s on %d dedicated cores (+ parsing %.0f s on one)\n",
-        kernel.c_str(), 100.0 * kernel_samples / samples, rate, kStudySamples / rate, cpu_rate,
-        kStudySamples / (cpu_rate * threads), threads, kStudySamples / (samples / t_read));
+        "process_gaze, --kernel %s: %.0f samples/s wall (%.0f s for the study), %.0f per "
+        "CPU-second (%.0f s on %d cores); %s\n",
+        kernel.c_str(), rate, kStudySamples / rate, cpu_rate, kStudySamples / (cpu_rate * threads),
+        threads, load().c_str());
   }
   return 0;
 }

@@ -6,7 +6,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -18,6 +20,7 @@
 #include "texsal/mesh/atomic_file.h"
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/mesh_io.h"
+#include "texsal/raycast/parallel.h"
 #include "texsal/saliency/face_values.h"
 
 namespace texsal::cli {
@@ -36,6 +39,21 @@ struct GazeArgs {
   bool quiet = false;
   GazeOptions options;
 };
+
+// The text write_face_values writes ("%.6f\n" per value), formatted with std::to_chars, which
+// gives printf's digits (correctly rounded, C locale) several times faster.
+std::string face_values_text(const std::vector<float>& values) {
+  std::string text;
+  text.reserve(values.size() * 10);
+  char buf[64];
+  for (float v : values) {
+    const auto r = std::to_chars(buf, buf + sizeof buf - 1, static_cast<double>(v),
+                                 std::chars_format::fixed, 6);
+    *r.ptr = '\n';
+    text.append(buf, r.ptr + 1);
+  }
+  return text;
+}
 
 std::vector<float> scaled_to_max1(const std::vector<double>& v) {
   double mx = 0;
@@ -169,18 +187,36 @@ void run_gaze(const GazeArgs& a) {
   }
   // Read and check everything first.
   const Stimulus stimulus = read_stimulus(a.stimulus);
-  std::vector<GazeLog> logs;
+  // Logs are parsed in parallel over the files; errors are reported as a sequential read would
+  // (the first failing file in argument order, a repeated name at its position).
   std::vector<std::string> names;
   std::map<std::string, std::string> seen;
-  for (const std::string& path : a.logs) {
-    const std::string name = fs::path(path).stem().string();
-    if (seen.count(name)) {
-      throw InvalidInputError(path + ": participant name '" + name + "' (the file stem) repeats " +
-                              seen[name] + "; give each log a distinct file name");
-    }
-    seen[name] = path;
-    logs.push_back(read_gaze_log(path));
+  size_t repeated = a.logs.size();
+  for (size_t i = 0; i < a.logs.size() && repeated == a.logs.size(); ++i) {
+    const std::string name = fs::path(a.logs[i]).stem().string();
+    if (seen.count(name)) repeated = i;
+    seen.emplace(name, a.logs[i]);
     names.push_back(name);
+  }
+  std::vector<GazeLog> logs(repeated);
+  std::vector<std::exception_ptr> errors(repeated);
+  parallel_chunks(static_cast<int64_t>(repeated), resolve_threads(options.threads), 1,
+                  [&](int64_t b, int64_t e, int) {
+                    for (int64_t i = b; i < e; ++i) {
+                      try {
+                        logs[i] = read_gaze_log(a.logs[i]);
+                      } catch (...) {
+                        errors[i] = std::current_exception();
+                      }
+                    }
+                  });
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+  if (repeated < a.logs.size()) {
+    const std::string& path = a.logs[repeated];
+    throw InvalidInputError(path + ": participant name '" + names[repeated] +
+                            "' (the file stem) repeats " + seen[names[repeated]] +
+                            "; give each log a distinct file name");
   }
   const std::string mesh_name = fs::path(stimulus.mesh_path).stem().string();
   fs::path dataset_mesh_dir;
@@ -227,10 +263,15 @@ void run_gaze(const GazeArgs& a) {
       write_face_values((staging / "saliency.csv").string(), study.saliency);
       write_face_values((staging / "fixation_map.csv").string(), study.fixation_map);
       ensure_directory((staging / "participants").string());
-      for (const ParticipantMaps& p : study.participants) {
-        write_face_values((staging / "participants" / (p.name + ".csv")).string(),
-                          scaled_to_max1(p.kernel));
-      }
+      const std::vector<ParticipantMaps>& ps = study.participants;
+      parallel_chunks(static_cast<int64_t>(ps.size()), resolve_threads(options.threads), 1,
+                      [&](int64_t b, int64_t e, int) {
+                        for (int64_t i = b; i < e; ++i) {
+                          write_file_atomic(
+                              (staging / "participants" / (ps[i].name + ".csv")).string(),
+                              face_values_text(scaled_to_max1(ps[i].kernel)));
+                        }
+                      });
       write_file_atomic((staging / "fixations.csv").string(), fixations_csv(study));
       write_file_atomic((staging / "report.json").string(), report.dump(2) + "\n");
     } else {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -144,6 +145,50 @@ TEST(ConeKernel, AcceleratedQueryEqualsALoopOverAllFaces) {
     }
   }
   EXPECT_GT(total_touched, 200);
+}
+
+TEST(ConeKernel, FrontQueryEqualsABruteForceLoopAndCullsBackFacingSubtrees) {
+  // A wavy sphere (both convex and concave parts) and random cones from outside and inside it:
+  // query_front must return exactly the front-facing centres inside the cone, using the same
+  // float tests as a plain loop, and query_cone all centres inside the cone.
+  TexturedMesh m = test::icosphere(4);
+  for (int32_t v = 0; v < m.num_vertices(); ++v) {
+    Eigen::Map<Eigen::Vector3f> p(m.positions.data() + 3 * v);
+    p *= 1.f + 0.15f * std::sin(5.f * p.x()) * std::cos(4.f * p.y());
+  }
+  const FaceGeometry geo = compute_face_geometry(m.positions, m.faces);
+  const CentreTree tree(geo.centers, geo.normals);
+  std::mt19937 rng(11);
+  std::normal_distribution<float> g(0.f, 1.f);
+  int64_t total = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const float dist = trial % 3 == 0 ? 0.3f : 3.f;
+    const Eigen::Vector3f eye = Eigen::Vector3f(g(rng), g(rng), g(rng)).normalized() * dist;
+    const Eigen::Vector3f dir = (Eigen::Vector3f(g(rng), g(rng), g(rng)) * 0.4f - eye).normalized();
+    const float half = static_cast<float>((trial % 2 ? 3.0 : 20.0) * kPi / 180.0);
+    const float cos2 = std::cos(half) * std::cos(half);
+    std::vector<int32_t> front, cone, expect_front, expect_cone;
+    tree.query_front(eye, dir, half, [&](int32_t k, int32_t f) {
+      EXPECT_EQ(tree.index(k), f);
+      front.push_back(f);
+    });
+    tree.query_cone(eye, dir, half, [&](int32_t f) { cone.push_back(f); });
+    for (int32_t f = 0; f < m.num_faces(); ++f) {
+      const Eigen::Vector3f q =
+          Eigen::Vector3f(geo.centers[3 * f], geo.centers[3 * f + 1], geo.centers[3 * f + 2]) - eye;
+      const Eigen::Vector3f n(geo.normals[3 * f], geo.normals[3 * f + 1], geo.normals[3 * f + 2]);
+      const float qd = q.dot(dir);
+      if (!(qd > 0.f && qd * qd >= cos2 * q.squaredNorm())) continue;
+      expect_cone.push_back(f);
+      if (n.dot(q) < 0.f) expect_front.push_back(f);
+    }
+    std::sort(front.begin(), front.end());
+    std::sort(cone.begin(), cone.end());
+    ASSERT_EQ(front, expect_front) << "trial " << trial;
+    ASSERT_EQ(cone, expect_cone) << "trial " << trial;
+    total += static_cast<int64_t>(front.size());
+  }
+  EXPECT_GT(total, 1000);
 }
 
 TEST(ConeKernel, VisibilityReuseAcrossNearbyEyesStaysCloseToExactAndCastsFewerRays) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cstdlib>
 
 #include "gaze_test_util.h"
 #include "support/test_helpers.h"
@@ -45,6 +46,31 @@ TEST(GazeLog, ReadsColumnsByNameIgnoresExtrasAndNormalisesDirections) {
   EXPECT_DOUBLE_EQ(log.samples[0].head_pos.y(), 1.7);
   EXPECT_FALSE(log.samples[1].valid);
   EXPECT_EQ(log.samples[1].line, 3);
+}
+
+TEST(GazeLog, NumbersParseAsStrtodWouldAndTheLastLineNeedsNoNewline) {
+  // std::from_chars first, strtod for what it leaves (a leading '+', hexadecimal); exponents,
+  // padding and no final newline.
+  const std::string dir = test::temp_dir("gazelog");
+  const std::string text = test::log_header() +
+                           "+0.5,1e-1,1.6E0,2,0,0,-4,0,1.7,2,0,0,-1,1\n"
+                           "0x1p0, 0.25 ,1.6,2,0,0,-1,0,1.7,2,0,0,-1,+1\n"
+                           "1.0000000000000002,0,1.6,2,-0,0,-1,0,1.7,2,0,0,-1,0";
+  const GazeLog log = read_gaze_log(test::write_text(dir + "/p.csv", text));
+  ASSERT_EQ(log.samples.size(), 3u);
+  EXPECT_EQ(log.samples[0].time_s, 0.5);
+  EXPECT_EQ(log.samples[0].gaze_origin.x(), 0.1);
+  EXPECT_EQ(log.samples[0].gaze_origin.y(), 1.6);
+  EXPECT_EQ(log.samples[1].time_s, 1.0);
+  EXPECT_EQ(log.samples[1].gaze_origin.x(), 0.25);
+  EXPECT_TRUE(log.samples[1].valid);
+  EXPECT_EQ(log.samples[2].time_s, std::strtod("1.0000000000000002", nullptr));
+  EXPECT_FALSE(log.samples[2].valid);
+  EXPECT_EQ(log.samples[2].line, 4);
+  // A field with trailing garbage is still an error.
+  const std::string msg = error_of(test::write_text(
+      dir + "/junk.csv", test::log_header() + "0.0,0,1.6,2x,0,0,-1,0,1.6,2,0,0,-1,1\n"));
+  EXPECT_NE(msg.find("junk.csv:2: column 'gaze_origin_z' has '2x'"), std::string::npos) << msg;
 }
 
 TEST(GazeLog, WriteThenReadRoundTrips) {

@@ -8,6 +8,7 @@
 
 #include "gaze_test_util.h"
 #include "support/test_helpers.h"
+#include "texsal/gaze/simulator.h"
 #include "texsal/mesh/error.h"
 
 namespace texsal {
@@ -137,6 +138,58 @@ TEST(GazeMaps, StudyIsScaledToMaxOneAndANeverSeenMeshIsAnError) {
               std::string::npos)
         << e.what();
   }
+}
+
+TEST(GazeMaps, StudyDoesNotDependOnTheThreadCountAndReportsProgressInOrder) {
+  // Logs run in parallel, each on one thread with one visibility cache: bit-for-bit the
+  // single-thread result for any thread count.
+  TexturedMesh sphere = test::icosphere(4);
+  std::vector<float> attention(sphere.num_faces(), 1.f);
+  SimulatorOptions sim;
+  sim.participants = 4;
+  sim.duration_s = 4.0;
+  sim.seed = 3;
+  const SimulatedStudy study = simulate_observers(sphere, attention, sim);
+  const std::vector<std::string> names = {"p0", "p1", "p2", "p3"};
+  std::vector<GazeStudy> results;
+  for (int threads : {1, 2, 3}) {
+    GazeOptions opt;
+    opt.threads = threads;
+    std::vector<size_t> order;
+    results.push_back(process_gaze(sphere, study.stimulus, study.logs, names, opt,
+                                   [&](size_t i, const ParticipantMaps& m) {
+                                     EXPECT_EQ(m.name, names[i]);
+                                     order.push_back(i);
+                                   }));
+    EXPECT_EQ(order, (std::vector<size_t>{0, 1, 2, 3})) << threads << " threads";
+  }
+  for (size_t r = 1; r < results.size(); ++r) {
+    EXPECT_EQ(results[r].saliency, results[0].saliency) << r;
+    EXPECT_EQ(results[r].fixation_map, results[0].fixation_map) << r;
+    for (size_t p = 0; p < names.size(); ++p)
+      EXPECT_EQ(results[r].participants[p].kernel, results[0].participants[p].kernel) << r;
+  }
+  double total = 0;
+  for (float v : results[0].saliency) total += v;
+  EXPECT_GT(total, 10.0);
+
+  // One log split over threads: chunks of 64 samples, each with an empty cache. The same on
+  // every run, and within the visibility-reuse tolerance of the single-thread map.
+  GazeOptions opt;
+  const GazeProcessor proc(sphere, study.stimulus, opt);
+  const ParticipantMaps one = proc.process(study.logs[0], "p0", 1);
+  const ParticipantMaps two = proc.process(study.logs[0], "p0", 2);
+  const ParticipantMaps again = proc.process(study.logs[0], "p0", 2);
+  double diff = 0, sum = 0, diff_again = 0;
+  for (size_t f = 0; f < one.kernel.size(); ++f) {
+    diff += std::abs(one.kernel[f] - two.kernel[f]);
+    diff_again += std::abs(two.kernel[f] - again.kernel[f]);
+    sum += one.kernel[f];
+  }
+  EXPECT_GT(sum, 0.1);
+  EXPECT_LT(diff / sum, 0.01);
+  EXPECT_LT(diff_again / sum, 1e-12);  // rounding of the per-thread sums only
+  EXPECT_EQ(one.dwell, two.dwell);
 }
 
 }  // namespace

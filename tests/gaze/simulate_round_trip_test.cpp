@@ -184,6 +184,22 @@ TEST(GazeCli, BadInputFailsWithFileAndLineAndWritesNothing) {
       test::write_text(dir + "/nan.csv", header + "0,0,1.3,2,nan,0,-1,0,1.3,2,0,0,-1,1\n");
   expect_clean_failure("gaze --stimulus '" + stim + "' '" + nan + "' -o '" + out + "'", out,
                        nan + ":2: a valid sample has a non-finite");
+  // Logs are parsed in parallel, but errors come as a sequential read gives them: the first bad
+  // file in argument order, and a repeated name only after the files before it.
+  expect_clean_failure("gaze --stimulus '" + stim + "' '" + good + "' '" + nan + "' '" + unsorted +
+                           "' -o '" + out + "'",
+                       out, nan + ":2: a valid sample has a non-finite");
+  expect_clean_failure(
+      "gaze --stimulus '" + stim + "' '" + unsorted + "' '" + nan + "' -o '" + out + "'", out,
+      unsorted + ":3:");
+  fs::create_directories(dir + "/again");
+  const std::string good_again = test::write_text(dir + "/again/good.csv", test::read_text(good));
+  expect_clean_failure("gaze --stimulus '" + stim + "' '" + good + "' '" + good_again + "' '" +
+                           nan + "' -o '" + out + "'",
+                       out, good_again + ": participant name 'good'");
+  expect_clean_failure("gaze --stimulus '" + stim + "' '" + nan + "' '" + good + "' '" +
+                           good_again + "' -o '" + out + "'",
+                       out, nan + ":2:");
   const std::string nocol = test::write_text(dir + "/nocol.csv", "time_s,valid\n0,1\n");
   expect_clean_failure("gaze --stimulus '" + stim + "' '" + nocol + "' -o '" + out + "'", out,
                        nocol + ":1: missing column 'gaze_origin_x'");

@@ -132,6 +132,34 @@ TEST(RaycastScene, OcclusionRespectsTheInterval) {
   for (int i = 0; i < 37; ++i) EXPECT_EQ(occ[i], i % 2 ? 0 : 1) << i;
 }
 
+TEST(RaycastScene, OcclusionPacketsOfEveryWidthAgreeWithSingleRays) {
+  // occluded_packets sends each tail to a packet of 1, 4, 8 or 16 lanes: every count up to 40
+  // must give the single-ray answers, on both flags.
+  RaycastDevice device;
+  const RaycastScene scene(device, test::icosphere(3));
+  std::mt19937 rng(7);
+  std::normal_distribution<float> g(0.f, 1.f);
+  std::vector<Ray> rays(40);
+  for (Ray& r : rays) {
+    r.origin = Eigen::Vector3f(g(rng), g(rng), g(rng)).normalized() * 3.f;
+    r.dir = Eigen::Vector3f(g(rng), g(rng), g(rng)) * 0.5f - r.origin;
+    r.tfar = std::uniform_real_distribution<float>(0.3f, 1.f)(rng);
+  }
+  int occluded = 0;
+  for (int n = 1; n <= 40; ++n) {
+    for (const bool coherent : {false, true}) {
+      std::vector<uint8_t> out(n, 7);
+      scene.occluded_packets(rays.data(), n, out.data(), coherent);
+      for (int i = 0; i < n; ++i) {
+        ASSERT_EQ(out[i], scene.occluded(rays[i]) ? 1 : 0) << "n " << n << " ray " << i;
+        occluded += n == 40 && out[i];
+      }
+    }
+  }
+  EXPECT_GT(occluded, 5);  // both answers occur
+  EXPECT_LT(occluded, 2 * 35);
+}
+
 TEST(RaycastScene, MovedSceneStillAnswers) {
   RaycastDevice device;
   RaycastScene a(device, one_triangle());

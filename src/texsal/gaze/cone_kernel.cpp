@@ -10,25 +10,71 @@
 
 namespace texsal {
 
-CentreTree::CentreTree(const std::vector<float>& points, int leaf_size) {
+namespace {
+
+// Checks the sizes of the kernel's inputs.
+void check_sizes(const RaycastScene& scene, size_t centers, size_t normals) {
+  if (centers != normals || static_cast<int64_t>(centers) != 3 * int64_t{scene.num_faces()}) {
+    throw InvalidInputError(
+        "cone kernel: centres and normals must be #F x 3 for the scene's faces");
+  }
+}
+
+}  // namespace
+
+CentreTree::CentreTree(const std::vector<float>& points, const std::vector<float>& normals,
+                       int leaf_size) {
+  if (points.size() % 3 != 0 || (!normals.empty() && normals.size() != points.size())) {
+    throw InvalidInputError("CentreTree: points and normals must be #P x 3 arrays");
+  }
   const int32_t n = static_cast<int32_t>(points.size() / 3);
   order_.resize(n);
   std::iota(order_.begin(), order_.end(), 0);
-  points_ = points;
   if (n == 0) return;
   nodes_.reserve(2 * static_cast<size_t>(n) / std::max(1, leaf_size) + 2);
-  build(0, n, std::max(1, leaf_size));
-  std::vector<float> sorted(points.size());
-  for (int32_t k = 0; k < n; ++k)
-    for (int c = 0; c < 3; ++c) sorted[3 * k + c] = points[3 * order_[k] + c];
-  points_ = std::move(sorted);
+  build(0, n, std::max(1, leaf_size), points);
+  auto gather = [&](const std::vector<float>& src, int c, std::vector<float>& dst) {
+    dst.resize(n);
+    for (int32_t k = 0; k < n; ++k) dst[k] = src[3 * static_cast<size_t>(order_[k]) + c];
+  };
+  gather(points, 0, x_);
+  gather(points, 1, y_);
+  gather(points, 2, z_);
+  if (!normals.empty()) {
+    gather(normals, 0, nx_);
+    gather(normals, 1, ny_);
+    gather(normals, 2, nz_);
+  }
+  // Per node: the cone of (unit, non-zero) normals.
+  if (nx_.empty()) return;
+  for (Node& nd : nodes_) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int32_t k = nd.begin; k < nd.end; ++k) {
+      const Eigen::Vector3d u = normal(k).cast<double>();
+      if (u.norm() > 0) sum += u.normalized();
+    }
+    if (!(sum.norm() > 0)) continue;
+    const Eigen::Vector3d axis = sum.normalized();
+    double lo = 1.0;
+    for (int32_t k = nd.begin; k < nd.end; ++k) {
+      const Eigen::Vector3d u = normal(k).cast<double>();
+      if (u.norm() > 0) lo = std::min(lo, axis.dot(u.normalized()));
+    }
+    lo -= 1e-5;  // rounding of the float normals and of the test
+    if (lo > 0.0) {
+      nd.axis = axis.cast<float>();
+      nd.cone_cos = static_cast<float>(lo);
+      nd.cone_sin = static_cast<float>(std::sqrt(std::max(0.0, 1.0 - lo * lo)));
+    }
+  }
 }
 
-int32_t CentreTree::build(int32_t begin, int32_t end, int leaf_size) {
+int32_t CentreTree::build(int32_t begin, int32_t end, int leaf_size,
+                          const std::vector<float>& points) {
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max());
   Eigen::Vector3f hi = -lo;
   for (int32_t k = begin; k < end; ++k) {
-    const Eigen::Vector3f p = Eigen::Map<const Eigen::Vector3f>(points_.data() + 3 * order_[k]);
+    const Eigen::Vector3f p = Eigen::Map<const Eigen::Vector3f>(points.data() + 3 * order_[k]);
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
@@ -37,7 +83,7 @@ int32_t CentreTree::build(int32_t begin, int32_t end, int leaf_size) {
   nd.center = 0.5f * (lo + hi);
   nd.radius = 0.f;
   for (int32_t k = begin; k < end; ++k) {
-    const Eigen::Vector3f p = Eigen::Map<const Eigen::Vector3f>(points_.data() + 3 * order_[k]);
+    const Eigen::Vector3f p = Eigen::Map<const Eigen::Vector3f>(points.data() + 3 * order_[k]);
     nd.radius = std::max(nd.radius, (p - nd.center).norm());
   }
   nd.radius = nd.radius * (1.f + 1e-5f) + 1e-7f;
@@ -51,29 +97,30 @@ int32_t CentreTree::build(int32_t begin, int32_t end, int leaf_size) {
   const int32_t mid = begin + (end - begin) / 2;
   std::nth_element(
       order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
-      [&](int32_t a, int32_t b) { return points_[3 * a + axis] < points_[3 * b + axis]; });
-  const int32_t left = build(begin, mid, leaf_size);
-  const int32_t right = build(mid, end, leaf_size);
+      [&](int32_t a, int32_t b) { return points[3 * a + axis] < points[3 * b + axis]; });
+  const int32_t left = build(begin, mid, leaf_size, points);
+  const int32_t right = build(mid, end, leaf_size, points);
   nodes_[id].left = left;
   nodes_[id].right = right;
   return id;
+}
+
+void ConeScratch::forget() {
+  if (++generation == 0) {  // wrapped: clear the stamps
+    std::fill(stamp.begin(), stamp.end(), 0);
+    generation = 1;
+  }
+  cache_eye = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
 }
 
 ConeKernel::ConeKernel(const RaycastScene& scene, std::vector<float> centers,
                        std::vector<float> normals, const ConeKernelOptions& options,
                        double metres_per_unit)
     : scene_(scene),
-      centers_(std::move(centers)),
-      normals_(std::move(normals)),
       options_(options),
       reuse_local_(static_cast<float>(std::max(0.0, options.visibility_reuse_m) /
                                       std::max(1e-12, metres_per_unit))),
-      tree_(centers_) {
-  if (centers_.size() != normals_.size() ||
-      static_cast<int64_t>(centers_.size()) != 3 * static_cast<int64_t>(scene.num_faces())) {
-    throw InvalidInputError(
-        "cone kernel: centres and normals must be #F x 3 for the scene's faces");
-  }
+      tree_((check_sizes(scene, centers.size(), normals.size()), centers), normals) {
   if (!(options_.sigma_deg > 0) || !(options_.cutoff_sigmas > 0)) {
     throw InvalidInputError("--sigma and --cutoff must be > 0");
   }
@@ -125,72 +172,75 @@ int64_t ConeKernel::accumulate(const Eigen::Vector3f& eye, const Eigen::Vector3f
     return touched;
   }
 
-  s.faces.clear();
-  s.weights.clear();
+  s.cand.clear();
   s.rays.clear();
   s.ray_slot.clear();
-  const bool reuse = options_.occlusion && reuse_local_ > 0.f;
+  const bool occlusion = options_.occlusion;
+  const bool reuse = occlusion && reuse_local_ > 0.f;
   if (reuse) {
-    const size_t nf = centers_.size() / 3;
+    const size_t nf = static_cast<size_t>(tree_.size());
     if (s.stamp.size() != nf) {
       s.stamp.assign(nf, 0);
       s.visible.assign(nf, 0);
-      s.generation = 0;
+      s.generation = std::max<uint32_t>(1, s.generation);
     }
     if (!((eye - s.cache_eye).norm() <= reuse_local_)) {
-      if (++s.generation == 0) {  // wrapped: clear the stamps
-        std::fill(s.stamp.begin(), s.stamp.end(), 0);
-        s.generation = 1;
-      }
+      s.forget();
       s.cache_eye = eye;
     }
   }
-  tree_.query_cone(eye, dir, cutoff, [&](int32_t f) {
-    const Eigen::Vector3f c = Eigen::Map<const Eigen::Vector3f>(centers_.data() + 3 * f);
-    const Eigen::Vector3f nrm = Eigen::Map<const Eigen::Vector3f>(normals_.data() + 3 * f);
-    const Eigen::Vector3f to_c = c - eye;
-    if (!(nrm.dot(to_c) < 0.f)) return;  // back-facing or edge-on
-    if (reuse && s.stamp[f] == s.generation && !s.visible[f]) return;
-    // theta^2 from t = tan(theta) = |c x d| / (c . d): atan(t)^2 = t^2 (1 - 2 t^2 / 3 + 23 t^4 /
-    // 45) to O(t^8) (1e-11 relative at the 3 deg cut-off), exact where acos of a float cosine loses
-    // precision, and no transcendental call but the exp.
-    const float along = to_c.dot(dir);
-    const float t2 = to_c.cross(dir).squaredNorm() / (along * along);
-    const float th2 = t2 * (1.f - t2 * (2.f / 3.f - t2 * (23.f / 45.f)));
-    s.faces.push_back(f);
-    s.weights.push_back(std::exp(-th2 * inv2s2));
-    if (options_.occlusion && !(reuse && s.stamp[f] == s.generation)) {
+  tree_.query_front(eye, dir, cutoff, [&](int32_t k, int32_t) { s.cand.push_back(k); });
+  const int64_t nc = static_cast<int64_t>(s.cand.size());
+  s.candidates += nc;
+  s.state.assign(nc, 0);
+  if (occlusion) {
+    for (int64_t i = 0; i < nc; ++i) {
+      const int32_t k = s.cand[i];
+      const Eigen::Vector3f to_c = tree_.point(k) - eye;
+      if (reuse && s.stamp[k] == s.generation) {
+        s.state[i] = s.visible[k] ? 0 : 1;
+        continue;
+      }
+      s.state[i] = 2;
       Ray r;
       r.origin = eye;
       r.dir = to_c;
       r.tnear = 0.f;
       r.tfar = 1.f - 1e-4f;  // stop just short of the centre: the face itself does not block
       s.rays.push_back(r);
-      s.ray_slot.push_back(static_cast<int32_t>(s.faces.size()) - 1);
+      s.ray_slot.push_back(static_cast<int32_t>(i));
     }
-  });
-  const int64_t k = static_cast<int64_t>(s.faces.size());
+  }
   const int64_t nr = static_cast<int64_t>(s.rays.size());
-  s.blocked.assign(k, 0);
   if (nr > 0) {
     std::vector<uint8_t>& occ = s.occluded;
     occ.resize(nr);
-    scene_.occluded_packets(s.rays.data(), nr, occ.data(), true);
+    // Rays from one eye to nearby centres, yet Embree's incoherent mode is faster here (measured
+    // 1.5x over the coherent flag on the dataset-sized sphere).
+    scene_.occluded_packets(s.rays.data(), nr, occ.data(), false);
     s.rays_cast += nr;
     for (int64_t j = 0; j < nr; ++j) {
-      const int32_t slot = s.ray_slot[j];
-      s.blocked[slot] = occ[j];
+      const int32_t i = s.ray_slot[j];
+      s.state[i] = occ[j];
       if (reuse) {
-        const int32_t f = s.faces[slot];
-        s.stamp[f] = s.generation;
-        s.visible[f] = occ[j] ? 0 : 1;
+        const int32_t k = s.cand[i];
+        s.stamp[k] = s.generation;
+        s.visible[k] = occ[j] ? 0 : 1;
       }
     }
   }
   int64_t touched = 0;
-  for (int64_t i = 0; i < k; ++i) {
-    if (s.blocked[i]) continue;
-    out[s.faces[i]] += dt * s.weights[i];
+  for (int64_t i = 0; i < nc; ++i) {
+    if (s.state[i] != 0) continue;
+    const int32_t k = s.cand[i];
+    const Eigen::Vector3f to_c = tree_.point(k) - eye;
+    // theta^2 from t = tan(theta) = |c x d| / (c . d): atan(t)^2 = t^2 (1 - 2 t^2 / 3 + 23 t^4 /
+    // 45) to O(t^8) (1e-11 relative at the 3 deg cut-off), exact where acos of a float cosine loses
+    // precision, and no transcendental call but the exp.
+    const float along = to_c.dot(dir);
+    const float t2 = to_c.cross(dir).squaredNorm() / (along * along);
+    const float th2 = t2 * (1.f - t2 * (2.f / 3.f - t2 * (23.f / 45.f)));
+    out[tree_.index(k)] += dt * std::exp(-th2 * inv2s2);
     ++touched;
   }
   return touched;

@@ -1,5 +1,7 @@
 #include "texsal/gaze/gaze_log.h"
 
+#include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -34,6 +36,36 @@ std::string where(const std::string& path, int64_t line) {
   return path + ":" + std::to_string(line);
 }
 
+// The field [a, b) as a number, the whole field or nothing (false). std::from_chars (correctly
+// rounded, like strtod, but without locale and about 4x faster); what it does not take (a leading
+// '+', hexadecimal) goes to strtod, so the accepted syntax is strtod's. [a, b) is followed by a
+// separator or the terminating NUL of the buffer, where strtod stops.
+bool parse_number(const char* a, const char* b, double& out) {
+  if (a == b) return false;
+  const std::from_chars_result r = std::from_chars(a, b, out);
+  if (r.ec == std::errc() && r.ptr == b) return true;
+  char* end = nullptr;
+  out = std::strtod(a, &end);
+  return end == b;
+}
+
+// The whole file (one read).
+std::string read_all(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IOError(path + ": cannot open the gaze log (check the path)");
+  std::string text;
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(0, std::ios::beg);
+  if (size > 0) {
+    text.resize(static_cast<size_t>(size));
+    in.read(text.data(), size);
+    text.resize(static_cast<size_t>(in.gcount()));
+  }
+  if (in.bad()) throw IOError(path + ": cannot read the gaze log");
+  return text;
+}
+
 }  // namespace
 
 int64_t GazeLog::num_valid() const {
@@ -51,13 +83,26 @@ const std::vector<std::string>& gaze_log_columns() {
 }
 
 GazeLog read_gaze_log(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IOError(path + ": cannot open the gaze log (check the path)");
+  const std::string text = read_all(path);
   GazeLog log;
   log.path = path;
   const auto& names = gaze_log_columns();
+  // Lines as std::getline gives them: split at '\n', no empty last line.
+  const char* pos = text.data();
+  const char* const end_text = text.data() + text.size();
+  auto next_line = [&](const char*& a, const char*& b) {
+    if (pos >= end_text) return false;
+    a = pos;
+    const char* q = static_cast<const char*>(std::memchr(pos, '\n', end_text - pos));
+    b = q ? q : end_text;
+    pos = q ? q + 1 : end_text;
+    return true;
+  };
+  const char* la = nullptr;
+  const char* lb = nullptr;
   std::string line;
-  if (!std::getline(in, line) || trim(line).empty()) {
+  if (next_line(la, lb)) line.assign(la, lb);
+  if (la == nullptr || trim(line).empty()) {
     throw InvalidInputError(where(path, 1) +
                             ": empty or missing header row; a gaze log starts with the column "
                             "names (time_s, gaze_origin_x, ..., valid)");
@@ -77,21 +122,25 @@ GazeLog read_gaze_log(const std::string& path) {
   }
   size_t needed = 0;
   for (int c : col) needed = std::max(needed, static_cast<size_t>(c) + 1);
+  log.samples.reserve(static_cast<size_t>(std::count(pos, end_text, '\n')) + 1);
   int64_t line_no = 1;
   double prev_time = 0;
   int64_t prev_line = 0;
   double values[14];
-  // Data rows: fields located in place (no per-field allocation); ~10x faster than splitting.
+  // Data rows: fields located in place, no allocation per row or field.
   std::vector<std::pair<const char*, const char*>> fields;
-  while (std::getline(in, line)) {
+  while (next_line(la, lb)) {
     ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    {
+      const char* c = la;
+      while (c < lb && (*c == ' ' || *c == '\t' || *c == '\r')) ++c;
+      if (c == lb) continue;
+    }
     fields.clear();
-    const char* p = line.data();
-    const char* end_line = p + line.size();
+    const char* p = la;
     for (;;) {
-      const char* q = static_cast<const char*>(std::memchr(p, ',', end_line - p));
-      const char* e = q ? q : end_line;
+      const char* q = static_cast<const char*>(std::memchr(p, ',', lb - p));
+      const char* e = q ? q : lb;
       const char* a = p;
       const char* b = e;
       while (a < b && (*a == ' ' || *a == '\t')) ++a;
@@ -107,10 +156,7 @@ GazeLog read_gaze_log(const std::string& path) {
     }
     for (size_t c = 0; c < names.size(); ++c) {
       const auto [a, b] = fields[col[c]];
-      char* end = nullptr;
-      // strtod stops at the comma or the end of the line; the field must be all number.
-      values[c] = a < b ? std::strtod(a, &end) : 0.0;
-      if (a == b || end != b) {
+      if (!parse_number(a, b, values[c])) {
         throw InvalidInputError(where(path, line_no) + ": column '" + names[c] + "' has '" +
                                 std::string(a, b) + "', which is not a number");
       }

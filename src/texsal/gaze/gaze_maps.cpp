@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 
 #include "texsal/mesh/error.h"
 #include "texsal/raycast/parallel.h"
@@ -31,8 +32,13 @@ Ray GazeProcessor::local_ray(const GazeSample& s) const {
 }
 
 ParticipantMaps GazeProcessor::process(const GazeLog& log, const std::string& name) const {
+  return process(log, name, options_.threads);
+}
+
+ParticipantMaps GazeProcessor::process(const GazeLog& log, const std::string& name,
+                                       int threads_in) const {
   const int64_t n = static_cast<int64_t>(log.samples.size());
-  const int threads = resolve_threads(options_.threads);
+  const int threads = resolve_threads(threads_in);
   ParticipantMaps m;
   m.name = name;
   m.kernel.assign(num_faces_, 0.0);
@@ -101,18 +107,29 @@ ParticipantMaps GazeProcessor::process(const GazeLog& log, const std::string& na
   for (int64_t i : counted)
     if (hits[i].face != kNone) m.dwell[hits[i].face] += ivt.sample_dt[i];
 
-  // Kernel, per-thread accumulators.
+  // Kernel. One thread: in sample order into the map itself, one cache throughout. Several:
+  // per-thread accumulators, chunks of 64 samples, each with an empty cache.
+  const int64_t nk = static_cast<int64_t>(counted.size());
+  if (threads == 1 || nk <= 64) {
+    ConeScratch scratch;
+    for (int64_t k = 0; k < nk; ++k) {
+      const int64_t i = counted[k];
+      kernel_->accumulate(rays[i].origin, rays[i].dir, ivt.sample_dt[i], m.kernel.data(), scratch,
+                          static_cast<uint64_t>(i));
+    }
+    return m;
+  }
   std::vector<std::vector<double>> acc(threads);
   std::vector<ConeScratch> scratch(threads);
-  parallel_chunks(static_cast<int64_t>(counted.size()), threads, 64,
-                  [&](int64_t b, int64_t e, int t) {
-                    if (acc[t].empty()) acc[t].assign(num_faces_, 0.0);
-                    for (int64_t k = b; k < e; ++k) {
-                      const int64_t i = counted[k];
-                      kernel_->accumulate(rays[i].origin, rays[i].dir, ivt.sample_dt[i],
-                                          acc[t].data(), scratch[t], static_cast<uint64_t>(i));
-                    }
-                  });
+  parallel_chunks(nk, threads, 64, [&](int64_t b, int64_t e, int t) {
+    if (acc[t].empty()) acc[t].assign(num_faces_, 0.0);
+    scratch[t].forget();  // the chunk's result does not depend on the thread
+    for (int64_t k = b; k < e; ++k) {
+      const int64_t i = counted[k];
+      kernel_->accumulate(rays[i].origin, rays[i].dir, ivt.sample_dt[i], acc[t].data(), scratch[t],
+                          static_cast<uint64_t>(i));
+    }
+  });
   for (const auto& a : acc)
     if (!a.empty())
       for (int32_t f = 0; f < num_faces_; ++f) m.kernel[f] += a[f];
@@ -127,15 +144,35 @@ GazeStudy process_gaze(const TexturedMesh& mesh, const Stimulus& stimulus,
   GazeProcessor proc(mesh, stimulus, options);
   GazeStudy study;
   const int32_t nf = mesh.num_faces();
+  const int threads = resolve_threads(options.threads);
+  const int64_t nl = static_cast<int64_t>(logs.size());
+  study.participants.resize(logs.size());
+  if (threads > 1 && nl >= threads) {
+    // One log per thread at a time; progress in log order as soon as the earlier logs are done.
+    std::mutex mutex;
+    std::vector<uint8_t> done(logs.size(), 0);
+    size_t reported = 0;
+    parallel_chunks(nl, threads, 1, [&](int64_t b, int64_t e, int) {
+      for (int64_t i = b; i < e; ++i) {
+        study.participants[i] = proc.process(logs[i], names[i], 1);
+        std::lock_guard<std::mutex> lock(mutex);
+        done[i] = 1;
+        for (; reported < logs.size() && done[reported]; ++reported)
+          if (progress) progress(reported, study.participants[reported]);
+      }
+    });
+  } else {
+    for (size_t i = 0; i < logs.size(); ++i) {
+      study.participants[i] = proc.process(logs[i], names[i]);
+      if (progress) progress(i, study.participants[i]);
+    }
+  }
   std::vector<double> sum(nf, 0.0), dwell(nf, 0.0);
-  for (size_t i = 0; i < logs.size(); ++i) {
-    study.participants.push_back(proc.process(logs[i], names[i]));
-    const ParticipantMaps& m = study.participants.back();
+  for (const ParticipantMaps& m : study.participants) {
     for (int32_t f = 0; f < nf; ++f) {
       sum[f] += m.kernel[f];
       dwell[f] += m.dwell[f];
     }
-    if (progress) progress(i, m);
   }
   const double mx = sum.empty() ? 0.0 : *std::max_element(sum.begin(), sum.end());
   if (!(mx > 0)) {

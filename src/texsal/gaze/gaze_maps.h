@@ -68,7 +68,13 @@ struct ParticipantMaps {
 class GazeProcessor {
  public:
   GazeProcessor(const TexturedMesh& mesh, const Stimulus& stimulus, const GazeOptions& options);
+  /// On options.threads threads.
   ParticipantMaps process(const GazeLog& log, const std::string& name) const;
+  /// On `threads` threads (0 = hardware concurrency). With one thread the kernel runs through the
+  /// samples in order with one visibility cache; with more, the fixation samples are split into
+  /// chunks of 64, each starting with an empty cache (ConeScratch::forget), so the map depends on
+  /// the thread count only by the rounding of the final sum.
+  ParticipantMaps process(const GazeLog& log, const std::string& name, int threads) const;
   const RaycastScene& scene() const { return *scene_; }
   const Normalization& normalization() const { return norm_; }
   int32_t num_faces() const { return num_faces_; }
@@ -93,7 +99,9 @@ struct GazeStudy {
 
 /// Runs every log (names[i] for logs[i]); progress(i, maps) after each, may be empty. Throws
 /// InvalidInputError if no fixation sample of any log sees the mesh (the stimulus frame is
-/// probably wrong).
+/// probably wrong). With at least as many logs as threads, the logs run in parallel, each on one
+/// thread (GazeProcessor::process(log, name, 1)): the result is then the same for any thread
+/// count. progress is called in log order, never concurrently, possibly from a worker thread.
 GazeStudy process_gaze(const TexturedMesh& mesh, const Stimulus& stimulus,
                        const std::vector<GazeLog>& logs, const std::vector<std::string>& names,
                        const GazeOptions& options,

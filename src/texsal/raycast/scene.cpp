@@ -205,37 +205,58 @@ std::vector<Hit> RaycastScene::intersect(const std::vector<Ray>& rays,
   return hits;
 }
 
+namespace {
+
+// Fills an Embree packet of width W from rays[0..m) (m <= W; the idle lanes repeat the last ray and
+// are masked off), casts it and writes out[0..m).
+template <int W, typename Packet, typename Cast>
+void cast_packet(const Ray* rays, int m, uint8_t* out, Cast&& cast) {
+  alignas(64) Packet packet;
+  alignas(64) int valid[W];
+  for (int k = 0; k < W; ++k) {
+    valid[k] = k < m ? -1 : 0;
+    const Ray& r = rays[std::min(k, m - 1)];
+    packet.org_x[k] = r.origin.x();
+    packet.org_y[k] = r.origin.y();
+    packet.org_z[k] = r.origin.z();
+    packet.tnear[k] = r.tnear;
+    packet.dir_x[k] = r.dir.x();
+    packet.dir_y[k] = r.dir.y();
+    packet.dir_z[k] = r.dir.z();
+    packet.time[k] = 0.f;
+    packet.tfar[k] = r.tfar;
+    packet.mask[k] = 0xFFFFFFFFu;
+    packet.id[k] = static_cast<unsigned>(k);
+    packet.flags[k] = 0;
+  }
+  cast(valid, &packet);
+  for (int k = 0; k < m; ++k) out[k] = packet.tfar[k] < 0.f ? 1 : 0;
+}
+
+}  // namespace
+
 void RaycastScene::occluded_packets(const Ray* rays, int64_t n, uint8_t* out, bool coherent) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   ctx.flags =
       coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-  alignas(64) RTCRay16 packet;
-  alignas(64) int valid[16];
+  // A packet costs about as much as its width whatever the number of active lanes: the tail goes
+  // into the narrowest packet that holds it.
   for (int64_t b = 0; b < n; b += 16) {
     const int m = static_cast<int>(std::min<int64_t>(16, n - b));
     if (m == 1) {
       out[b] = occluded(rays[b]) ? 1 : 0;
-      continue;
+    } else if (m <= 4) {
+      cast_packet<4, RTCRay4>(rays + b, m, out + b,
+                              [&](const int* v, RTCRay4* p) { rtcOccluded4(v, scene_, &ctx, p); });
+    } else if (m <= 8) {
+      cast_packet<8, RTCRay8>(rays + b, m, out + b,
+                              [&](const int* v, RTCRay8* p) { rtcOccluded8(v, scene_, &ctx, p); });
+    } else {
+      cast_packet<16, RTCRay16>(rays + b, m, out + b, [&](const int* v, RTCRay16* p) {
+        rtcOccluded16(v, scene_, &ctx, p);
+      });
     }
-    for (int k = 0; k < 16; ++k) {
-      valid[k] = k < m ? -1 : 0;
-      const Ray& r = rays[b + std::min(k, m - 1)];
-      packet.org_x[k] = r.origin.x();
-      packet.org_y[k] = r.origin.y();
-      packet.org_z[k] = r.origin.z();
-      packet.tnear[k] = r.tnear;
-      packet.dir_x[k] = r.dir.x();
-      packet.dir_y[k] = r.dir.y();
-      packet.dir_z[k] = r.dir.z();
-      packet.time[k] = 0.f;
-      packet.tfar[k] = r.tfar;
-      packet.mask[k] = 0xFFFFFFFFu;
-      packet.id[k] = static_cast<unsigned>(k);
-      packet.flags[k] = 0;
-    }
-    rtcOccluded16(valid, scene_, &ctx, &packet);
-    for (int k = 0; k < m; ++k) out[b + k] = packet.tfar[k] < 0.f ? 1 : 0;
   }
 }
 

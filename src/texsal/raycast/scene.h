@@ -85,7 +85,7 @@ class RaycastScene {
   /// Batched closest hits, hits[i] for rays[i]; parallel over chunks of options.grain rays.
   std::vector<Hit> intersect(const std::vector<Ray>& rays,
                              const RaycastOptions& options = {}) const;
-  /// Batched occlusion, 1 = occluded. Packets of 16 within each chunk.
+  /// Batched occlusion, 1 = occluded. Packets of 16 within each chunk (see occluded_packets).
   std::vector<uint8_t> occluded(const std::vector<Ray>& rays,
                                 const RaycastOptions& options = {}) const;
   /// Corner c (0..2) of face f, in the scene's frame.
@@ -94,7 +94,10 @@ class RaycastScene {
         vertices_.data() + 3 * static_cast<size_t>(indices_[3 * static_cast<size_t>(f) + c]);
     return {p[0], p[1], p[2]};
   }
-  /// Occlusion of rays[0..n) in packets of 16 on the calling thread; out[i] = 1 if occluded.
+  /// Occlusion of rays[0..n) in packets of 16 on the calling thread; out[i] = 1 if occluded. A
+  /// tail of 2-4 or 5-8 rays goes into a packet of 4 or 8 (a packet costs about its width), a
+  /// single ray to rtcOccluded1. `coherent` sets Embree's hint; for rays from one eye to nearby
+  /// surface points, false measured faster (ConeKernel).
   void occluded_packets(const Ray* rays, int64_t n, uint8_t* out, bool coherent) const;
 
  private:
