@@ -209,7 +209,9 @@ TEST(Train, StagesAndAblationsTrainAndPredict) {
     ASSERT_EQ(r.exit_code, 0) << flags << ": " << r.err;
     const StateDict d = read_torch_state_dict(run + "/best.pt");
     for (const ArchiveTensor& t : d.tensors) {
-      if (!absent.empty()) EXPECT_EQ(t.name.find(absent), std::string::npos) << flags;
+      if (!absent.empty()) {
+        EXPECT_EQ(t.name.find(absent), std::string::npos) << flags;
+      }
     }
     const test::RunResult p =
         test::run_texsal("predict '" + root + "/MeshFile/C/mesh3/mesh3.obj' --weights '" + run +
