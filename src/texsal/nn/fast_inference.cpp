@@ -178,8 +178,11 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
   for (int64_t c0 = 0; c0 < f; c0 += kChunk) {
     const int64_t n = std::min(kChunk, f - c0);
     const auto sample_start = Clock::now();
-    torch::Tensor patches = torch::empty({n, kC, kS, kS}, texture.options());
-    float* out = patches.data_ptr<float>();
+    // Channels-last ([n,8,8,16] in memory): oneDNN runs the tiny patch convolutions faster
+    // than on NCHW (tex_conv 0.47 -> 0.37 s, sampling 0.10 -> 0.05 s at 32,868 faces).
+    torch::Tensor patches_hwc = torch::empty({n, kS, kS, kC}, texture.options());
+    torch::Tensor patches = patches_hwc.permute({0, 3, 1, 2});
+    float* out = patches_hwc.data_ptr<float>();
     at::parallel_for(0, n, 64, [&](int64_t begin, int64_t end) {
       float acc[kC];
       for (int64_t k = begin; k < end; ++k) {
@@ -202,7 +205,7 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
               const float* px = lat + (ys[q] * w + xs[q]) * kC;
               for (int c = 0; c < kC; ++c) acc[c] += wts[q] * px[c];
             }
-            for (int c = 0; c < kC; ++c) o[(c * kS + i) * kS + j] = acc[c];
+            for (int c = 0; c < kC; ++c) o[(i * kS + j) * kC + c] = acc[c];
           }
         }
       }
@@ -210,7 +213,8 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
     sampling += std::chrono::duration<double>(Clock::now() - sample_start).count();
     // conv3x3 (pad 1) on the 8x8 samples; its outputs 0..6 equal the 9x9 computation's.
     torch::Tensor y = conv2d_relu(patches, tex_conv0_);
-    y = y.index({Slice(), Slice(), Slice(0, 7), Slice(0, 7)}).contiguous();
+    y = y.index({Slice(), Slice(), Slice(0, 7), Slice(0, 7)})
+            .contiguous(torch::MemoryFormat::ChannelsLast);
     // conv1x1 32->32 on the 7x7 cells that reach the pools (its padding ring is tex_ring_).
     y = conv2d_relu(y, conv3_nopad);  // [n,32,7,7]
     // AvgPool(3, stride 3, pad 1, count_include_pad) over the 11x11 map whose outer ring is the

@@ -331,6 +331,7 @@ void write_history(const std::string& path, const std::vector<EpochRecord>& hist
 // ---- the run ----------------------------------------------------------------------------------
 
 struct Run {
+  Run(const TrainOptions& options, const TrainCallbacks& callbacks) : o(options), cb(callbacks) {}
   const TrainOptions& o;
   const TrainCallbacks& cb;
   torch::Device device{torch::kCPU};
@@ -460,7 +461,7 @@ TrainResult train(const TrainOptions& o, const TrainCallbacks& cb) {
                             "another -o folder");
   }
 
-  Run r{o, cb};
+  Run r(o, cb);
   try {
     r.device = torch::Device(o.device);
   } catch (const c10::Error&) {
