@@ -517,6 +517,35 @@ TrainResult train(const TrainOptions& o, const TrainCallbacks& cb) {
         if (cb.preprocess) cb.preprocess(++done, total, item.name, cached);
       }
     }
+    // What the published network assumes and these meshes do not have: said once for all.
+    {
+      std::string open, textures;
+      int n_open = 0, n_textures = 0;
+      for (size_t i = 0; i < store.size(); ++i) {
+        const auto s = store.get(i);
+        if (s->inputs.boundary_edges + s->inputs.nonmanifold_edges > 0 && n_open++ < 5) {
+          open += (open.empty() ? "" : ", ") + s->name;
+        }
+        if (o.network.stage != "geometry" && s->inputs.textured_materials > 1 && n_textures++ < 5) {
+          textures += (textures.empty() ? "" : ", ") + s->name;
+        }
+      }
+      if (n_open > 0) {
+        r.warn(std::to_string(n_open) +
+               (n_open == 1 ? " mesh is not a closed 2-manifold ("
+                            : " meshes are not closed 2-manifolds (") +
+               open + (n_open > 5 ? ", ..." : "") +
+               "): the published network assumes closed ones; across an open or non-manifold "
+               "edge the neighbour is the face itself and rings stop there (mesh/topology.h)");
+      }
+      if (n_textures > 0) {
+        r.warn(
+            std::to_string(n_textures) +
+            (n_textures == 1 ? " mesh has several textures (" : " meshes have several textures (") +
+            textures + (n_textures > 5 ? ", ..." : "") +
+            "): the network reads one, that of the material covering the most faces");
+      }
+    }
     if (!errors.empty()) {
       if (!o.skip_bad) {
         std::string msg = errors.front();

@@ -19,7 +19,7 @@ namespace texsal::nn {
 namespace {
 
 constexpr char kMagic[8] = {'T', 'X', 'S', 'L', 'C', 'A', 'C', 'H'};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;
 
 struct Fnv {
   uint64_t h = 1469598103934665603ull;
@@ -144,6 +144,9 @@ std::vector<uint8_t> serialize_inputs(const NetworkInputs& in) {
   put(out, in.texture_height);
   put(out, in.texture_width);
   put(out, in.texture_material);
+  put(out, in.boundary_edges);
+  put(out, in.nonmanifold_edges);
+  put(out, in.textured_materials);
   put_vector(out, in.centers);
   put_vector(out, in.normals);
   put_vector(out, in.corners);
@@ -165,11 +168,12 @@ bool deserialize_inputs(const std::vector<uint8_t>& bytes, NetworkInputs* in) {
   uint32_t version = 0;
   if (!r.get(&version) || version != kVersion) return false;
   bool ok = r.get(&in->num_faces) && r.get(&in->texture_height) && r.get(&in->texture_width) &&
-            r.get(&in->texture_material) && r.get_vector(&in->centers) &&
-            r.get_vector(&in->normals) && r.get_vector(&in->corners) &&
-            r.get_vector(&in->neighbors) && r.get_vector(&in->ring_1) &&
-            r.get_vector(&in->ring_2) && r.get_vector(&in->ring_3) && r.get_vector(&in->uv_grid) &&
-            r.get_vector(&in->texture) && r.get_vector(&in->colors) &&
+            r.get(&in->texture_material) && r.get(&in->boundary_edges) &&
+            r.get(&in->nonmanifold_edges) && r.get(&in->textured_materials) &&
+            r.get_vector(&in->centers) && r.get_vector(&in->normals) &&
+            r.get_vector(&in->corners) && r.get_vector(&in->neighbors) &&
+            r.get_vector(&in->ring_1) && r.get_vector(&in->ring_2) && r.get_vector(&in->ring_3) &&
+            r.get_vector(&in->uv_grid) && r.get_vector(&in->texture) && r.get_vector(&in->colors) &&
             r.get_vector(&in->positions) && r.get_vector(&in->areas);
   const auto f = static_cast<size_t>(in->num_faces);
   ok = ok && r.pos == bytes.size() && in->centers.size() == 3 * f && in->normals.size() == 3 * f &&

@@ -94,6 +94,9 @@ NetworkInputs prepare_network_inputs(const TexturedMesh& mesh, const Topology& t
   in.ring_2.assign(rings.ring2.begin(), rings.ring2.end());
   in.ring_3.assign(rings.ring3.begin(), rings.ring3.end());
   in.uv_grid = compute_uv_grids(mesh, options.grid_expand);
+  in.boundary_edges = topology.num_boundary_edges;
+  in.nonmanifold_edges = topology.num_nonmanifold_edges;
+  for (const Material& m : mesh.materials) in.textured_materials += m.base_color_image != kNone;
 
   // Texture: [3,H,W] floats in [0,1], shorter side resized, rows flipped (row 0 = v = 0).
   in.texture_material = dominant_textured_material(mesh);

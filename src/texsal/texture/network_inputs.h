@@ -46,6 +46,9 @@ struct NetworkInputs {
   std::vector<float> colors;     ///< [F,3] `texture` sampled at each face's UV centroid
   std::vector<float> positions;  ///< [V,3] the normalised vertex positions
   std::vector<float> areas;      ///< [F] face areas of the normalised mesh
+  int64_t boundary_edges = 0;    ///< of the topology (0 and 0: a closed 2-manifold)
+  int64_t nonmanifold_edges = 0;
+  int32_t textured_materials = 0;  ///< materials with a base-colour image
 };
 
 /// Texture choice: the published code reads one image. texsal uses the image of the material that
