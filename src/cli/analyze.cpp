@@ -16,7 +16,6 @@
 #include "cli/commands.h"
 #include "texsal/mesh/atomic_file.h"
 #include "texsal/mesh/error.h"
-#include "texsal/mesh/image.h"
 #include "texsal/mesh/mesh_io.h"
 #include "texsal/saliency/dataset.h"
 #include "texsal/saliency/face_values.h"
@@ -138,12 +137,7 @@ std::vector<uint8_t> render_plot(const std::vector<MeshStatistics>& meshes,
     std::snprintf(label, sizeof label, "%.0f%%", pooled.curvature[q].percent);
     cv.text(gx + group / 2 - 20, H - bottom + 35, label, 4, black);
   }
-  Image img;
-  img.width = W;
-  img.height = H;
-  img.channels = 3;
-  img.pixels = std::move(cv.px);
-  return encode_png(img);
+  return cv.encode_png();
 }
 
 void print_table(const std::vector<MeshStatistics>& meshes, const PooledStatistics& pooled) {

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "texsal/mesh/image.h"
+
 namespace texsal::cli {
 
 using Rgb = std::array<uint8_t, 3>;
@@ -109,6 +111,15 @@ struct Canvas {
             rect(x + k * scale, y + r * scale, x + (k + 1) * scale - 1, y + (r + 1) * scale - 1, c);
       x += 4 * scale;
     }
+  }
+  /// The canvas as PNG bytes (it is left empty).
+  std::vector<uint8_t> encode_png() {
+    Image img;
+    img.width = w;
+    img.height = h;
+    img.channels = 3;
+    img.pixels = std::move(px);
+    return texsal::encode_png(img);
   }
   static int text_width(const std::string& s, int scale) {
     return static_cast<int>(s.size()) * 4 * scale;

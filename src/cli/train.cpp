@@ -15,7 +15,6 @@
 #include "cli/progress.h"
 #include "texsal/mesh/atomic_file.h"
 #include "texsal/mesh/error.h"
-#include "texsal/mesh/image.h"
 #ifdef TEXSAL_WITH_TORCH
 #include "texsal/nn/trainer.h"
 #endif
@@ -213,12 +212,7 @@ std::vector<uint8_t> render_curves(const std::vector<nn::EpochRecord>& h) {
     }
     if (h.size() == 1) break;
   }
-  Image img;
-  img.width = W;
-  img.height = H;
-  img.channels = 3;
-  img.pixels = std::move(cv.px);
-  return encode_png(img);
+  return cv.encode_png();
 }
 
 void run_train(TrainArgs& a, const CLI::App& cmd) {
