@@ -4,6 +4,8 @@
 
 #include <chrono>
 
+#include "texsal/texture/grid_sample.h"
+
 namespace texsal::nn {
 
 namespace {
@@ -192,18 +194,13 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
           for (int j = 0; j < kS; ++j) {
             const float* cell = g + (i * 9 + j) * 3;
             // grid_sample, bilinear, align_corners=True, zero padding: x -> width, y -> height.
-            const float ix = (cell[0] + 1.f) * 0.5f * static_cast<float>(w - 1);
-            const float iy = (cell[1] + 1.f) * 0.5f * static_cast<float>(h - 1);
-            const float fx = std::floor(ix), fy = std::floor(iy);
-            const int64_t x0 = static_cast<int64_t>(fx), y0 = static_cast<int64_t>(fy);
-            const float ax = ix - fx, ay = iy - fy;
+            const SampleTaps t =
+                bilinear_taps(grid_to_pixel(cell[0], w), grid_to_pixel(cell[1], h), w, h);
             for (int c = 0; c < kC; ++c) acc[c] = 0.f;
-            const float wts[4] = {(1 - ax) * (1 - ay), ax * (1 - ay), (1 - ax) * ay, ax * ay};
-            const int64_t xs[4] = {x0, x0 + 1, x0, x0 + 1}, ys[4] = {y0, y0, y0 + 1, y0 + 1};
             for (int q = 0; q < 4; ++q) {
-              if (xs[q] < 0 || xs[q] >= w || ys[q] < 0 || ys[q] >= h) continue;
-              const float* px = lat + (ys[q] * w + xs[q]) * kC;
-              for (int c = 0; c < kC; ++c) acc[c] += wts[q] * px[c];
+              if (t.weight[q] == 0.f) continue;
+              const float* px = lat + t.index[q] * kC;
+              for (int c = 0; c < kC; ++c) acc[c] += t.weight[q] * px[c];
             }
             for (int c = 0; c < kC; ++c) o[(i * kS + j) * kC + c] = acc[c];
           }

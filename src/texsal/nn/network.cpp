@@ -1,5 +1,7 @@
 #include "texsal/nn/network.h"
 
+#include "texsal/texture/grid_sample.h"
+
 #include <cmath>
 
 namespace texsal::nn {
@@ -167,37 +169,10 @@ torch::Tensor sample_patches(const torch::Tensor& latent, const torch::Tensor& u
                             .align_corners(true));  // [B,C,F,9,9]
 }
 
-// The corners and weights of one grid_sample lookup (align_corners, zero padding) at grid point
-// (gx, gy) of a w x h map: up to 4 texels; weight 0 for texels outside the map.
-struct Taps {
-  int64_t index[4];
-  float weight[4];
-};
-
-inline Taps taps_at(float gx, float gy, int64_t w, int64_t h, bool bilinear) {
-  Taps t{};
-  const float ix = (gx + 1.f) * 0.5f * static_cast<float>(w - 1);
-  const float iy = (gy + 1.f) * 0.5f * static_cast<float>(h - 1);
-  if (!bilinear) {
-    const int64_t x = static_cast<int64_t>(std::nearbyint(ix));
-    const int64_t y = static_cast<int64_t>(std::nearbyint(iy));
-    const bool in = x >= 0 && x < w && y >= 0 && y < h;
-    t.index[0] = in ? y * w + x : 0;
-    t.weight[0] = in ? 1.f : 0.f;
-    for (int q = 1; q < 4; ++q) t.index[q] = 0, t.weight[q] = 0.f;
-    return t;
-  }
-  const float fx = std::floor(ix), fy = std::floor(iy);
-  const int64_t x0 = static_cast<int64_t>(fx), y0 = static_cast<int64_t>(fy);
-  const float ax = ix - fx, ay = iy - fy;
-  const float wts[4] = {(1 - ax) * (1 - ay), ax * (1 - ay), (1 - ax) * ay, ax * ay};
-  const int64_t xs[4] = {x0, x0 + 1, x0, x0 + 1}, ys[4] = {y0, y0, y0 + 1, y0 + 1};
-  for (int q = 0; q < 4; ++q) {
-    const bool in = xs[q] >= 0 && xs[q] < w && ys[q] >= 0 && ys[q] < h;
-    t.index[q] = in ? ys[q] * w + xs[q] : 0;
-    t.weight[q] = in ? wts[q] : 0.f;
-  }
-  return t;
+// grid_sample's taps at grid point (gx, gy) of a w x h map.
+inline SampleTaps taps_at(float gx, float gy, int64_t w, int64_t h, bool bilinear) {
+  const float ix = grid_to_pixel(gx, w), iy = grid_to_pixel(gy, h);
+  return bilinear ? bilinear_taps(ix, iy, w, h) : nearest_taps(ix, iy, w, h);
 }
 
 // The 9x9 patches of one mesh as grid_sample computes them (bilinear or nearest, align_corners,
@@ -221,7 +196,7 @@ class PatchSampler : public torch::autograd::Function<PatchSampler> {
       for (int64_t k = begin; k < end; ++k) {
         for (int cell = 0; cell < 81; ++cell) {
           const float* p = g + (k * 81 + cell) * 3;
-          const Taps t = taps_at(p[0], p[1], w, h, bilinear);
+          const SampleTaps t = taps_at(p[0], p[1], w, h, bilinear);
           float* o = dst + (k * 81 + cell) * c;
           for (int64_t ch = 0; ch < c; ++ch) o[ch] = 0.f;
           for (int q = 0; q < 4; ++q) {
@@ -255,7 +230,7 @@ class PatchSampler : public torch::autograd::Function<PatchSampler> {
       for (int64_t k = begin; k < end; ++k) {
         for (int cell = 0; cell < 81; ++cell) {
           const float* p = g + (k * 81 + cell) * 3;
-          const Taps t = taps_at(p[0], p[1], w, h, bilinear);
+          const SampleTaps t = taps_at(p[0], p[1], w, h, bilinear);
           const float* o = gp + (k * 81 + cell) * c;
           for (int q = 0; q < 4; ++q) {
             if (t.weight[q] == 0.f) continue;

@@ -7,6 +7,7 @@
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/geometry.h"
 #include "texsal/mesh/npy.h"
+#include "texsal/texture/grid_sample.h"
 #include "texsal/texture/uv_grid.h"
 
 namespace texsal {
@@ -160,17 +161,13 @@ NetworkInputs prepare_network_inputs(const TexturedMesh& mesh, const Topology& t
     Eigen::Vector2f uv = Eigen::Vector2f::Zero();
     for (int c = 0; c < 3; ++c) uv += mesh.corner_uv(f, c);
     uv /= 3.f;
-    const float ix = uv.x() * static_cast<float>(w - 1), iy = uv.y() * static_cast<float>(h - 1);
-    const float fx = std::floor(ix), fy = std::floor(iy);
-    const int64_t x0 = static_cast<int64_t>(fx), y0 = static_cast<int64_t>(fy);
-    const float ax = ix - fx, ay = iy - fy;
-    const float wts[4] = {(1 - ax) * (1 - ay), ax * (1 - ay), (1 - ax) * ay, ax * ay};
-    const int64_t xs[4] = {x0, x0 + 1, x0, x0 + 1}, ys[4] = {y0, y0, y0 + 1, y0 + 1};
+    const SampleTaps t =
+        bilinear_taps(uv.x() * static_cast<float>(w - 1), uv.y() * static_cast<float>(h - 1), w, h);
     for (int q = 0; q < 4; ++q) {
-      if (xs[q] < 0 || xs[q] >= w || ys[q] < 0 || ys[q] >= h) continue;
+      if (t.weight[q] == 0.f) continue;
       for (int c = 0; c < 3; ++c) {
         in.colors[static_cast<size_t>(f) * 3 + c] +=
-            wts[q] * in.texture[static_cast<size_t>((c * h + ys[q]) * w + xs[q])];
+            t.weight[q] * in.texture[static_cast<size_t>(c * h * w + t.index[q])];
       }
     }
   }
