@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <set>
 
 #include "texsal/mesh/curvature.h"
 #include "texsal/mesh/error.h"
@@ -83,13 +82,7 @@ GeometrySaliency geometry_saliency(const TexturedMesh& mesh,
     weights.resize(n);
     for (size_t k = 0; k < n; ++k) weights[k] = curv.vertex_area[ids[k]];
   }
-  // Distinct sigmas: s_i and 2 s_i.
-  std::set<double> all;
-  for (double s : options.scales) {
-    all.insert(s);
-    all.insert(2 * s);
-  }
-  const std::vector<double> multiples(all.begin(), all.end());
+  const std::vector<double> multiples = center_surround_multiples(options.scales);
   std::vector<double> sigmas;
   for (double m : multiples) sigmas.push_back(m * result.epsilon);
   std::vector<float> avg;

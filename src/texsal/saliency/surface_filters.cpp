@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <numeric>
+#include <set>
 #include <type_traits>
 
 namespace texsal {
@@ -290,6 +291,15 @@ double axis_aligned_diagonal(const TexturedMesh& mesh) {
     any = true;
   }
   return any ? (hi - lo).norm() : 0.0;
+}
+
+std::vector<double> center_surround_multiples(const std::vector<double>& scales) {
+  std::set<double> all;
+  for (double s : scales) {
+    all.insert(s);
+    all.insert(2 * s);
+  }
+  return std::vector<double>(all.begin(), all.end());
 }
 
 }  // namespace texsal

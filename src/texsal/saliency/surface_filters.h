@@ -33,6 +33,10 @@ std::vector<float> gaussian_averages(const std::vector<float>& points,
                                      const std::vector<double>& sigmas, double cutoff,
                                      double cluster_fraction = 0.25);
 
+/// The distinct multiples of the mesh size a centre-surround operator at `scales` filters with,
+/// sorted: every s_i (centre) and 2 s_i (surround), duplicates once.
+std::vector<double> center_surround_multiples(const std::vector<double>& scales);
+
 /// The non-linear suppression of Itti et al. 1998 as used by Lee, Varshney, Jacobs 2005: the map
 /// is min-max normalised to [0,1], then multiplied by (M - m)^2, M = 1 the global maximum and m
 /// the mean of the other local maxima (elements >= all their neighbours, value > 0). Maps with one

@@ -122,12 +122,7 @@ TextureSaliency texture_saliency(const TexturedMesh& mesh, const TextureSaliency
   const int32_t nf = mesh.num_faces();
   result.epsilon = options.epsilon_fraction * invariant_diameter(mesh);
 
-  std::set<double> all;
-  for (double s : options.scales) {
-    all.insert(s);
-    all.insert(2 * s);
-  }
-  const std::vector<double> multiples(all.begin(), all.end());
+  const std::vector<double> multiples = center_surround_multiples(options.scales);
   std::vector<double> sigmas;
   for (double m : multiples) sigmas.push_back(m * std::max(result.epsilon, 1e-30));
   const std::vector<float> avg =
