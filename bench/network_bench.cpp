@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
     predictor.predict(in);
     const double first =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - first_start).count();
+    const nn::PredictTimings first_t = predictor.last_timings();
     std::vector<nn::PredictTimings> t;
     const double median = bench::median_seconds(runs, [&] {
       predictor.predict(in);
@@ -54,21 +55,19 @@ int main(int argc, char** argv) {
       std::sort(v.begin(), v.end());
       return v[v.size() / 2];
     };
+    auto row = [&](const char* name, double nn::PredictTimings::*field) {
+      std::printf("  %-34s %.3f s (first call %.3f s)\n", name, med(field), first_t.*field);
+    };
     std::printf("%s forward, %lld faces: median %.3f s (first call %.3f s)\n",
                 fast ? "fast (folded)" : "module graph", static_cast<long long>(in.num_faces),
                 median, first);
     if (fast) {
-      std::printf("  texture_conv (1024^2 latent map)  %.3f s\n",
-                  med(&nn::PredictTimings::texture_conv));
-      std::printf("  patch sampling (8x8 per face)     %.3f s\n",
-                  med(&nn::PredictTimings::texture_patches));
-      std::printf("  tex_conv on the patches           %.3f s\n",
-                  med(&nn::PredictTimings::tex_conv));
-      std::printf("  geometry streams                  %.3f s\n",
-                  med(&nn::PredictTimings::geometry));
-      std::printf("  mesh_conv1 + mesh_conv2           %.3f s\n",
-                  med(&nn::PredictTimings::mesh_conv));
-      std::printf("  head (fusion, concat, conv_out)   %.3f s\n", med(&nn::PredictTimings::head));
+      row("texture_conv (1024^2 latent map)", &nn::PredictTimings::texture_conv);
+      row("patch sampling (8x8 per face)", &nn::PredictTimings::texture_patches);
+      row("tex_conv on the patches", &nn::PredictTimings::tex_conv);
+      row("geometry streams", &nn::PredictTimings::geometry);
+      row("mesh_conv1 + mesh_conv2", &nn::PredictTimings::mesh_conv);
+      row("head (fusion, concat, conv_out)", &nn::PredictTimings::head);
     }
   }
 

@@ -120,6 +120,31 @@ TEST(Network, FastTexturePathEqualsGridSampleGraphOnOpenUvs) {
   EXPECT_LT((a - b).abs().max().item<float>(), 1e-4f);
 }
 
+TEST(Network, WinogradConvEqualsDirectConvolution) {
+  // conv_out.0 in Winograd form F(4,5) against torch's direct conv1d, on face counts that do
+  // and do not fill the last tile, with a ReLU and without; and the error a wrong transform
+  // would give (a kernel taken backwards) is far above the bound.
+  torch::manual_seed(5);
+  torch::NoGradGuard g;
+  for (int64_t f : {1, 3, 4, 7, 401}) {
+    for (int m : {2, 4}) {
+      const torch::Tensor w = torch::randn({24, 40, 5}) / std::sqrt(200.0);
+      const torch::Tensor b = torch::randn({24});
+      const torch::Tensor x = torch::randn({1, 40, f});
+      const nn::WinogradConv1d wino(nn::FoldedConv{w, b, 2, {}}, m);
+      const torch::Tensor direct = torch::conv1d(x, w, b, 1, 2);
+      const float err = (wino.forward(x, false) - direct).abs().max().item<float>();
+      const float err_relu = (wino.forward(x, true) - direct.relu()).abs().max().item<float>();
+      EXPECT_LT(err, 2e-5f) << "F=" << f << " m=" << m;
+      EXPECT_LT(err_relu, 2e-5f) << "F=" << f << " m=" << m;
+      if (f > 4) {
+        const torch::Tensor flipped = torch::conv1d(x, w.flip({2}), b, 1, 2);
+        EXPECT_GT((wino.forward(x, false) - flipped).abs().max().item<float>(), 0.1f);
+      }
+    }
+  }
+}
+
 class CheckpointErrors : public ::testing::Test {
  protected:
   void SetUp() override { dir_ = test::temp_dir("ckpt"); }

@@ -2,7 +2,9 @@
 
 #include <ATen/Parallel.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 
 #include "texsal/texture/grid_sample.h"
 
@@ -111,7 +113,175 @@ torch::Tensor mlp(torch::Tensor x, const std::vector<FoldedConv>& layers) {
   return x;
 }
 
+// CurveDescriptor (REFERENCE_MODEL 1.3C) for one ring: the largest cosine between each of the M
+// unit directions and the unit normals of the ring's faces and the face itself, then the folded
+// BatchNorm and ReLU. [F,M]. A loop rather than matmul: this LibTorch's matmul runs on reference
+// BLAS (DESIGN.md), which made these 0.16 GMAC cost about 0.1 s at 32,868 faces.
+torch::Tensor curve_features(const torch::Tensor& unit_normals /*[1,F,3]*/,
+                             const torch::Tensor& ring /*[1,F,K] i64*/, const CurveBasis& c) {
+  const int64_t f = unit_normals.size(1), kk = ring.size(2), m = c.directions.size(1);
+  constexpr int64_t kMaxM = 256;
+  TORCH_CHECK(m <= kMaxM, "curve descriptor: more than 256 kernels");
+  torch::Tensor out = torch::empty({f, m}, unit_normals.options());
+  const float* nrm = unit_normals.data_ptr<float>();
+  const int64_t* idx = ring.data_ptr<int64_t>();
+  const float* d = c.directions.data_ptr<float>();  // [3,M]
+  const float* scale = c.scale.data_ptr<float>();
+  const float* shift = c.shift.data_ptr<float>();
+  float* o = out.data_ptr<float>();
+  at::parallel_for(0, f, 256, [&](int64_t begin, int64_t end) {
+    float best[kMaxM];
+    for (int64_t i = begin; i < end; ++i) {
+      // The face's own normal (the last entry of the published cat) first: max is order-free.
+      const float* p = nrm + i * 3;
+      for (int64_t j = 0; j < m; ++j) best[j] = p[0] * d[j] + p[1] * d[m + j] + p[2] * d[2 * m + j];
+      for (int64_t r = 0; r < kk; ++r) {
+        const float* q = nrm + idx[i * kk + r] * 3;
+        for (int64_t j = 0; j < m; ++j) {
+          best[j] = std::max(best[j], q[0] * d[j] + q[1] * d[m + j] + q[2] * d[2 * m + j]);
+        }
+      }
+      float* row = o + i * m;
+      for (int64_t j = 0; j < m; ++j) row[j] = std::max(0.f, best[j] * scale[j] + shift[j]);
+    }
+  });
+  return out;
+}
+
 }  // namespace
+
+WinogradConv1d::WinogradConv1d(const FoldedConv& conv, int m)
+    : m_(m), r_(static_cast<int>(conv.weight.size(2))), padding_(conv.padding) {
+  n_ = m_ + r_ - 1;
+  TORCH_CHECK(m_ >= 1 && n_ <= 8, "Winograd F(m, r) needs m + r - 1 <= 8");
+  const double all_points[7] = {0, 1, -1, 2, -2, 0.5, -0.5};
+  const int n = n_;
+  // V: evaluation at the n - 1 finite points, and the leading coefficient (the point at infinity).
+  std::vector<double> v(n * n, 0.0), inv(n * n, 0.0);
+  for (int k = 0; k < n; ++k) {
+    for (int j = 0; j < n; ++j) {
+      v[k * n + j] = k < n - 1 ? std::pow(all_points[k], j) : (j == n - 1 ? 1.0 : 0.0);
+    }
+    inv[k * n + k] = 1.0;
+  }
+  // C = V^-1 by Gauss-Jordan with partial pivoting.
+  for (int c = 0; c < n; ++c) {
+    int piv = c;
+    for (int i = c + 1; i < n; ++i) {
+      if (std::abs(v[i * n + c]) > std::abs(v[piv * n + c])) piv = i;
+    }
+    for (int j = 0; j < n; ++j) {
+      std::swap(v[c * n + j], v[piv * n + j]);
+      std::swap(inv[c * n + j], inv[piv * n + j]);
+    }
+    const double p = v[c * n + c];
+    for (int j = 0; j < n; ++j) {
+      v[c * n + j] /= p;
+      inv[c * n + j] /= p;
+    }
+    for (int i = 0; i < n; ++i) {
+      if (i == c || v[i * n + c] == 0.0) continue;
+      const double f = v[i * n + c];
+      for (int j = 0; j < n; ++j) {
+        v[i * n + j] -= f * v[c * n + j];
+        inv[i * n + j] -= f * inv[c * n + j];
+      }
+    }
+  }
+  // Correlation is the transpose of polynomial multiplication s = g * a = C diag(G g) A a, so
+  // y = A^T diag(G g) C^T d: input transform C^T, output transform A^T, weight transform G.
+  auto eval = [&](int k, int i, int degree) {
+    return k < n - 1 ? std::pow(all_points[k], i) : (i == degree - 1 ? 1.0 : 0.0);
+  };
+  input_t_.resize(n * n);
+  for (int xi = 0; xi < n; ++xi) {
+    for (int j = 0; j < n; ++j) input_t_[xi * n + j] = static_cast<float>(inv[j * n + xi]);
+  }
+  output_t_.resize(m_ * n);
+  for (int i = 0; i < m_; ++i) {
+    for (int xi = 0; xi < n; ++xi) output_t_[i * n + xi] = static_cast<float>(eval(xi, i, m_));
+  }
+  const torch::Tensor w = conv.weight.to(torch::kDouble);  // [O,C,r]
+  for (int xi = 0; xi < n; ++xi) {
+    torch::Tensor u = torch::zeros({w.size(0), w.size(1)}, w.options());
+    for (int t = 0; t < r_; ++t) {
+      const double g = eval(xi, t, r_);
+      if (g != 0.0) u += g * w.select(2, t);
+    }
+    weights_.push_back(u.to(torch::kFloat32).unsqueeze(2).contiguous());
+  }
+  bias_ = conv.bias.contiguous();
+}
+
+torch::Tensor WinogradConv1d::forward(const torch::Tensor& x_in, bool relu) const {
+  const torch::Tensor x = x_in.contiguous();
+  const int64_t c = x.size(1), f = x.size(2), o = bias_.size(0);
+  const int m = m_, n = n_;
+  const int64_t tiles = (f + m - 1) / m;
+  // Tile t reads x[t*m - padding + j], j < n. In phase form P_q[s] = x[s*m + q], element j of
+  // tile t is P_{q_j}[t + off_j]: contiguous in t, so the transforms vectorise.
+  int q_of[8], off_of[8];
+  int64_t lo = 0, hi = 0;
+  for (int j = 0; j < n; ++j) {
+    const int64_t e = j - padding_;
+    const int64_t off = e >= 0 ? e / m : -((-e + m - 1) / m);
+    q_of[j] = static_cast<int>(e - off * m);
+    off_of[j] = static_cast<int>(off);
+    lo = std::min(lo, off);
+    hi = std::max(hi, off);
+  }
+  const int64_t base = -lo, len = tiles + base + hi + 1;
+  torch::Tensor v = torch::empty({1, n * c, tiles}, x.options());
+  const float* xp = x.data_ptr<float>();
+  float* vp = v.data_ptr<float>();
+  at::parallel_for(0, c, 16, [&](int64_t begin, int64_t end) {
+    std::vector<float> phase(static_cast<size_t>(m * len));
+    for (int64_t ch = begin; ch < end; ++ch) {
+      std::fill(phase.begin(), phase.end(), 0.f);
+      const float* row = xp + ch * f;
+      for (int64_t e = 0; e < f; ++e) phase[(e % m) * len + e / m + base] = row[e];
+      for (int xi = 0; xi < n; ++xi) {
+        float* out = vp + (xi * c + ch) * tiles;
+        std::fill(out, out + tiles, 0.f);
+        for (int j = 0; j < n; ++j) {
+          const float k = input_t_[xi * n + j];
+          if (k == 0.f) continue;
+          const float* src = phase.data() + q_of[j] * len + base + off_of[j];
+          for (int64_t t = 0; t < tiles; ++t) out[t] += k * src[t];
+        }
+      }
+    }
+  });
+  std::vector<torch::Tensor> products(n);
+  for (int xi = 0; xi < n; ++xi) {
+    products[xi] = torch::conv1d(v.narrow(1, xi * c, c), weights_[xi]).contiguous();  // [1,O,T]
+  }
+  v = torch::Tensor();
+  torch::Tensor y = torch::empty({1, o, f}, x.options());
+  float* yp = y.data_ptr<float>();
+  const float* bp = bias_.data_ptr<float>();
+  std::vector<const float*> mp(n);
+  for (int xi = 0; xi < n; ++xi) mp[xi] = products[xi].data_ptr<float>();
+  at::parallel_for(0, o, 4, [&](int64_t begin, int64_t end) {
+    std::vector<float> acc(static_cast<size_t>(tiles));
+    for (int64_t oc = begin; oc < end; ++oc) {
+      float* out = yp + oc * f;
+      for (int i = 0; i < m; ++i) {
+        std::fill(acc.begin(), acc.end(), bp[oc]);
+        for (int xi = 0; xi < n; ++xi) {
+          const float k = output_t_[i * n + xi];
+          if (k == 0.f) continue;
+          const float* src = mp[xi] + oc * tiles;
+          for (int64_t t = 0; t < tiles; ++t) acc[t] += k * src[t];
+        }
+        for (int64_t t = 0, e = i; e < f; ++t, e += m) {
+          out[e] = relu ? std::max(0.f, acc[t]) : acc[t];
+        }
+      }
+    }
+  });
+  return y;
+}
 
 FastNet::FastNet(const TexMeshSaliencyNet& net) {
   torch::NoGradGuard no_grad;
@@ -149,6 +319,7 @@ FastNet::FastNet(const TexMeshSaliencyNet& net) {
   fusion_ = fold_sequential(net->fusion_mlp, {0})[0];
   concat_ = fold_sequential(net->concat_mlp, {0})[0];
   head_out_ = fold_sequential(net->conv_out, {2, 1, 1});
+  if (head_out_[0].weight.size(2) == 5) head_out0_ = WinogradConv1d(head_out_[0], 4);
 }
 
 torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torch::Tensor& uv_grid,
@@ -173,6 +344,7 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
   ring_count.index_put_({0, 0, 0, Slice()}, 3.f);
   ring_count.index_put_({0, 0, Slice(), 0}, 3.f);
   const torch::Tensor ring_term = ring * ring_count;
+  const FoldedConv conv0_nopad{tex_conv0_.weight, tex_conv0_.bias, 0, {}};
   const FoldedConv conv3_nopad{tex_conv3_.weight, tex_conv3_.bias, 0, {}};
   double sampling = 0;
   // Faces in chunks: the per-chunk temporaries stay small (cache, peak memory).
@@ -180,38 +352,41 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
   for (int64_t c0 = 0; c0 < f; c0 += kChunk) {
     const int64_t n = std::min(kChunk, f - c0);
     const auto sample_start = Clock::now();
-    // Channels-last ([n,8,8,16] in memory): oneDNN runs the tiny patch convolutions faster
-    // than on NCHW (tex_conv 0.47 -> 0.37 s, sampling 0.10 -> 0.05 s at 32,868 faces).
-    torch::Tensor patches_hwc = torch::empty({n, kS, kS, kC}, texture.options());
+    // Channels-last ([n,9,9,16] in memory): oneDNN runs the tiny patch convolutions faster
+    // than on NCHW (tex_conv 0.47 -> 0.37 s, sampling 0.10 -> 0.05 s at 32,868 faces). Row 0
+    // and column 0 are the conv3x3's zero padding; samples (i, j) sit at (i + 1, j + 1).
+    torch::Tensor patches_hwc = torch::empty({n, kS + 1, kS + 1, kC}, texture.options());
     torch::Tensor patches = patches_hwc.permute({0, 3, 1, 2});
     float* out = patches_hwc.data_ptr<float>();
     at::parallel_for(0, n, 64, [&](int64_t begin, int64_t end) {
-      float acc[kC];
+      constexpr int kP = kS + 1;
       for (int64_t k = begin; k < end; ++k) {
         const float* g = grid + (c0 + k) * 81 * 3;
-        float* o = out + k * kC * kS * kS;
+        float* o = out + k * kC * kP * kP;
+        std::fill(o, o + kP * kC, 0.f);
         for (int i = 0; i < kS; ++i) {
+          float* orow = o + (i + 1) * kP * kC;
+          std::fill(orow, orow + kC, 0.f);
           for (int j = 0; j < kS; ++j) {
             const float* cell = g + (i * 9 + j) * 3;
             // grid_sample, bilinear, align_corners=True, zero padding: x -> width, y -> height.
             const SampleTaps t =
                 bilinear_taps(grid_to_pixel(cell[0], w), grid_to_pixel(cell[1], h), w, h);
-            for (int c = 0; c < kC; ++c) acc[c] = 0.f;
+            float acc[kC] = {};
             for (int q = 0; q < 4; ++q) {
               if (t.weight[q] == 0.f) continue;
               const float* px = lat + t.index[q] * kC;
               for (int c = 0; c < kC; ++c) acc[c] += t.weight[q] * px[c];
             }
-            for (int c = 0; c < kC; ++c) o[(i * kS + j) * kC + c] = acc[c];
+            std::copy(acc, acc + kC, orow + (j + 1) * kC);
           }
         }
       }
     });
     sampling += std::chrono::duration<double>(Clock::now() - sample_start).count();
-    // conv3x3 (pad 1) on the 8x8 samples; its outputs 0..6 equal the 9x9 computation's.
-    torch::Tensor y = conv2d_relu(patches, tex_conv0_);
-    y = y.index({Slice(), Slice(), Slice(0, 7), Slice(0, 7)})
-            .contiguous(torch::MemoryFormat::ChannelsLast);
+    // conv3x3 on the 8x8 samples with the top and left padding only: its 7x7 outputs are the
+    // 9x9 computation's outputs 0..6, the only ones that reach the pools.
+    torch::Tensor y = conv2d_relu(patches, conv0_nopad);  // [n,32,7,7]
     // conv1x1 32->32 on the 7x7 cells that reach the pools (its padding ring is tex_ring_).
     y = conv2d_relu(y, conv3_nopad);  // [n,32,7,7]
     // AvgPool(3, stride 3, pad 1, count_include_pad) over the 11x11 map whose outer ring is the
@@ -259,17 +434,12 @@ torch::Tensor FastNet::forward(const NetInputs& in, PredictTimings* t) {
   const torch::Tensor g0 = mlp(fea, fpr_fusion_);
   const torch::Tensor n = in.normals.permute({0, 2, 1});  // [1,F,3]
   const torch::Tensor nn_self = torch::nn::functional::normalize(
-      n, torch::nn::functional::NormalizeFuncOptions().p(2).dim(-1));
+                                    n, torch::nn::functional::NormalizeFuncOptions().p(2).dim(-1))
+                                    .contiguous();
   std::vector<torch::Tensor> parts = {g0};
   const torch::Tensor* rings[3] = {&in.ring_1, &in.ring_2, &in.ring_3};
   for (int k = 0; k < 3; ++k) {
-    const int64_t kk = rings[k]->size(2);
-    const torch::Tensor idx = rings[k]->reshape({1, f * kk, 1}).expand({1, f * kk, 3});
-    torch::Tensor nn = nn_self.gather(1, idx).reshape({1, f, kk, 3});
-    nn = torch::cat({nn, nn_self.unsqueeze(2)}, 2);
-    const torch::Tensor s =
-        std::get<0>(torch::matmul(nn, curves_[k].directions).max(2));  // [1,F,M]
-    parts.push_back((s * curves_[k].scale + curves_[k].shift).relu_().permute({0, 2, 1}));
+    parts.push_back(curve_features(nn_self, rings[k]->contiguous(), curves_[k]).t().unsqueeze(0));
   }
   const torch::Tensor t0 = mlp(torch::cat(parts, 1), curve_fusion_);
   tm.geometry = lap(clock);
@@ -309,7 +479,7 @@ torch::Tensor FastNet::forward(const NetInputs& in, PredictTimings* t) {
     s3.reset();
     h = conv1d_relu(cat, concat_);
   }
-  h = conv1d_relu(h, head_out_[0]);
+  h = head_out0_.empty() ? conv1d_relu(h, head_out_[0]) : head_out0_.forward(h, true);
   h = conv1d_relu(h, head_out_[1]);
   h = conv1d_relu(h, head_out_[2], /*relu=*/false);
   const torch::Tensor out = torch::sigmoid(h.squeeze(1));

@@ -21,6 +21,33 @@ struct FoldedConv {
   torch::Tensor taps;  ///< k > 1: the weight as [k*O, C, 1] (tap-major), for the shifted-sum form
 };
 
+/// A 1-D convolution along the face axis (k = r taps, zero padding) by the Winograd / Toom-Cook
+/// algorithm F(m, r): each tile of m outputs takes n = m + r - 1 products per channel pair instead
+/// of m * r, so the GEMM work drops by m * r / n (2.5x for conv_out.0: k = 5, m = 4). The
+/// transforms use the points 0, +-1, +-2, +-1/2 and infinity, built in double.
+class WinogradConv1d {
+ public:
+  WinogradConv1d() = default;
+  /// `conv`: weight [O,C,r], bias [O], its padding; m outputs per tile (n = m + r - 1 <= 8).
+  WinogradConv1d(const FoldedConv& conv, int m);
+  /// [1,C,F] contiguous -> relu?(conv1d(x, w, b, padding)) [1,O,F].
+  torch::Tensor forward(const torch::Tensor& x, bool relu) const;
+  bool empty() const { return weights_.empty(); }
+
+ private:
+  int m_ = 0, r_ = 0, n_ = 0;
+  int64_t padding_ = 0;
+  std::vector<float> input_t_;          ///< [n][n]: V_xi = sum_j input_t[xi][j] d_j
+  std::vector<float> output_t_;         ///< [m][n]: y_i = sum_xi output_t[i][xi] M_xi
+  std::vector<torch::Tensor> weights_;  ///< n transformed weights [O,C,1]
+  torch::Tensor bias_;
+};
+
+/// One CurveDescriptor's normalised directions [3,M] and its folded BatchNorm (scale, shift).
+struct CurveBasis {
+  torch::Tensor directions, scale, shift;
+};
+
 class FastNet {
  public:
   /// Copies and folds the weights of an eval-mode network (the network may be freed afterwards).
@@ -35,11 +62,9 @@ class FastNet {
  private:
   std::vector<FoldedConv> spatial_, rotate_, fpr_fusion_, curve_fusion_, texture_conv_, head_out_;
   FoldedConv tex_conv0_, tex_conv3_, tex_conv7_, fusion_, concat_;
-  torch::Tensor tex_ring_;  ///< [32] relu(bn(bias)) of tex_conv.3: the 1x1 conv's padding ring
-  struct Curve {
-    torch::Tensor directions;  ///< [3,M] normalised
-    torch::Tensor scale, shift;
-  } curves_[3];
+  WinogradConv1d head_out0_;  ///< conv_out.0 (1024 -> 256, k = 5) in Winograd form
+  torch::Tensor tex_ring_;    ///< [32] relu(bn(bias)) of tex_conv.3: the 1x1 conv's padding ring
+  CurveBasis curves_[3];
   struct MeshConv {
     FoldedConv combination, concat, aggregation;
   } mesh_conv_[2];
