@@ -104,6 +104,17 @@ torch::Tensor conv1d_relu(const torch::Tensor& x, const FoldedConv& c, bool relu
   return relu ? y.relu_() : y;
 }
 
+// A convolution along the face axis without padding: [1,C,L] -> [1,O,L-k+1], in the taps form.
+torch::Tensor conv1d_valid(const torch::Tensor& x, const FoldedConv& c, bool relu) {
+  const int64_t k = c.weight.size(2);
+  if (k == 1) return conv1d_relu(x, FoldedConv{c.weight, c.bias, 0, {}}, relu);
+  const int64_t o = c.weight.size(0), len = x.size(2) - k + 1;
+  const torch::Tensor taps = torch::conv1d(x, c.taps, {});  // [1, k*O, L]
+  torch::Tensor y = c.bias.reshape({1, o, 1}).expand({1, o, len}).contiguous();
+  for (int64_t t = 0; t < k; ++t) y.add_(taps.narrow(1, t * o, o).narrow(2, t, len));
+  return relu ? y.relu_() : y;
+}
+
 torch::Tensor conv2d_relu(const torch::Tensor& x, const FoldedConv& c) {
   return torch::conv2d(x, c.weight, c.bias, 1, c.padding).relu_();
 }
@@ -216,8 +227,10 @@ WinogradConv1d::WinogradConv1d(const FoldedConv& conv, int m)
 torch::Tensor WinogradConv1d::forward(const torch::Tensor& x_in, bool relu) const {
   const torch::Tensor x = x_in.contiguous();
   const int64_t c = x.size(1), f = x.size(2), o = bias_.size(0);
+  const int64_t f_out = f + 2 * padding_ - r_ + 1;
+  TORCH_CHECK(f_out > 0, "Winograd conv1d: input shorter than the kernel");
   const int m = m_, n = n_;
-  const int64_t tiles = (f + m - 1) / m;
+  const int64_t tiles = (f_out + m - 1) / m;
   // Tile t reads x[t*m - padding + j], j < n. In phase form P_q[s] = x[s*m + q], element j of
   // tile t is P_{q_j}[t + off_j]: contiguous in t, so the transforms vectorise.
   int q_of[8], off_of[8];
@@ -230,7 +243,7 @@ torch::Tensor WinogradConv1d::forward(const torch::Tensor& x_in, bool relu) cons
     lo = std::min(lo, off);
     hi = std::max(hi, off);
   }
-  const int64_t base = -lo, len = tiles + base + hi + 1;
+  const int64_t base = -lo, len = std::max(tiles + hi, (f - 1) / m + 1) + base;
   torch::Tensor v = torch::empty({1, n * c, tiles}, x.options());
   const float* xp = x.data_ptr<float>();
   float* vp = v.data_ptr<float>();
@@ -257,7 +270,7 @@ torch::Tensor WinogradConv1d::forward(const torch::Tensor& x_in, bool relu) cons
     products[xi] = torch::conv1d(v.narrow(1, xi * c, c), weights_[xi]).contiguous();  // [1,O,T]
   }
   v = torch::Tensor();
-  torch::Tensor y = torch::empty({1, o, f}, x.options());
+  torch::Tensor y = torch::empty({1, o, f_out}, x.options());
   float* yp = y.data_ptr<float>();
   const float* bp = bias_.data_ptr<float>();
   std::vector<const float*> mp(n);
@@ -265,7 +278,7 @@ torch::Tensor WinogradConv1d::forward(const torch::Tensor& x_in, bool relu) cons
   at::parallel_for(0, o, 4, [&](int64_t begin, int64_t end) {
     std::vector<float> acc(static_cast<size_t>(tiles));
     for (int64_t oc = begin; oc < end; ++oc) {
-      float* out = yp + oc * f;
+      float* out = yp + oc * f_out;
       for (int i = 0; i < m; ++i) {
         std::fill(acc.begin(), acc.end(), bp[oc]);
         for (int xi = 0; xi < n; ++xi) {
@@ -274,7 +287,7 @@ torch::Tensor WinogradConv1d::forward(const torch::Tensor& x_in, bool relu) cons
           const float* src = mp[xi] + oc * tiles;
           for (int64_t t = 0; t < tiles; ++t) acc[t] += k * src[t];
         }
-        for (int64_t t = 0, e = i; e < f; ++t, e += m) {
+        for (int64_t t = 0, e = i; e < f_out; ++t, e += m) {
           out[e] = relu ? std::max(0.f, acc[t]) : acc[t];
         }
       }
@@ -319,7 +332,10 @@ FastNet::FastNet(const TexMeshSaliencyNet& net) {
   fusion_ = fold_sequential(net->fusion_mlp, {0})[0];
   concat_ = fold_sequential(net->concat_mlp, {0})[0];
   head_out_ = fold_sequential(net->conv_out, {2, 1, 1});
-  if (head_out_[0].weight.size(2) == 5) head_out0_ = WinogradConv1d(head_out_[0], 4);
+  // Without padding: the head runs in chunks with explicit halos (forward).
+  if (head_out_[0].weight.size(2) == 5) {
+    head_out0_ = WinogradConv1d(FoldedConv{head_out_[0].weight, head_out_[0].bias, 0, {}}, 4);
+  }
 }
 
 torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torch::Tensor& uv_grid,
@@ -409,6 +425,38 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
   return z.t().unsqueeze(0).contiguous();  // [1,64,F]
 }
 
+void FastNet::mesh_conv_block(const MeshConv& mc, const torch::Tensor& s, const torch::Tensor& st,
+                              const torch::Tensor& x, const int64_t* neighbors, int64_t lo,
+                              int64_t hi, torch::Tensor* s_out, torch::Tensor* st_out) {
+  const int64_t n = hi - lo, f = st.size(2), ch = st.size(1);
+  *s_out = conv1d_relu(torch::cat({s.narrow(2, lo, n), st.narrow(2, lo, n), x.narrow(2, lo, n)}, 1),
+                       mc.combination);
+  // cat[st, sum, dif, div] of the three edge neighbours n0, n1, n2 (REFERENCE_MODEL 1.3F):
+  // sum = n0 + n1 + n2, dif = |n2 - n1| + 2 |n1 - n0| (the published duplicated term),
+  // div = |n0 - st| + |n1 - st| + |n2 - st|; one pass, each channel's row read in place.
+  torch::Tensor agg_in = torch::empty({1, 4 * ch, n}, st.options());
+  const float* src = st.data_ptr<float>();
+  float* dst = agg_in.data_ptr<float>();
+  at::parallel_for(0, ch, 8, [&](int64_t begin, int64_t end) {
+    for (int64_t c = begin; c < end; ++c) {
+      const float* row = src + c * f;
+      float* self = dst + c * n;
+      float* sum = dst + (ch + c) * n;
+      float* dif = dst + (2 * ch + c) * n;
+      float* div = dst + (3 * ch + c) * n;
+      for (int64_t i = 0; i < n; ++i) {
+        const int64_t* nb = neighbors + (lo + i) * 3;
+        const float v = row[lo + i], n0 = row[nb[0]], n1 = row[nb[1]], n2 = row[nb[2]];
+        self[i] = v;
+        sum[i] = n0 + n1 + n2;
+        dif[i] = std::abs(n2 - n1) + 2.f * std::abs(n1 - n0);
+        div[i] = std::abs(n0 - v) + std::abs(n1 - v) + std::abs(n2 - v);
+      }
+    }
+  });
+  *st_out = conv1d_relu(conv1d_relu(agg_in, mc.concat), mc.aggregation);
+}
+
 torch::Tensor FastNet::forward(const NetInputs& in, PredictTimings* t) {
   auto clock = Clock::now();
   PredictTimings local;
@@ -444,46 +492,55 @@ torch::Tensor FastNet::forward(const NetInputs& in, PredictTimings* t) {
   const torch::Tensor t0 = mlp(torch::cat(parts, 1), curve_fusion_);
   tm.geometry = lap(clock);
 
-  // Aggregation blocks.
-  const torch::Tensor slot_major =
-      in.neighbors.reshape({1, f, 3}).permute({0, 2, 1}).reshape({1, 1, 3 * f});
-  torch::Tensor s = s0, st = t0, t2;
-  torch::Tensor s1;
-  for (int k = 0; k < 2; ++k) {
-    const MeshConv& mc = mesh_conv_[k];
-    torch::Tensor s_out = conv1d_relu(torch::cat({s, st, x}, 1), mc.combination);
-    const int64_t ch = st.size(1);
-    // Neighbours gathered slot-major ([1,C,3F]: slot k is a contiguous [1,C,F] slice), so the
-    // elementwise terms below run on contiguous memory.
-    const torch::Tensor nb = st.gather(2, slot_major.expand({1, ch, 3 * f}));
-    const torch::Tensor n0 = nb.narrow(2, 0, f), n1 = nb.narrow(2, f, f),
-                        n2 = nb.narrow(2, 2 * f, f);
-    const torch::Tensor sum = n0 + n1 + n2;
-    const torch::Tensor dif = (n2 - n1).abs_().add_((n1 - n0).abs_(), 2.0);  // |n2-n1| + 2|n1-n0|
-    const torch::Tensor div = (n0 - st).abs_().add_((n1 - st).abs_()).add_((n2 - st).abs_());
-    const torch::Tensor agg = conv1d_relu(torch::cat({st, sum, dif, div}, 1), mc.concat);
-    st = conv1d_relu(agg, mc.aggregation);
-    s = std::move(s_out);
-    if (k == 0) s1 = s;
+  // mesh_conv1 over the whole mesh (mesh_conv2 gathers its neighbours' structural features),
+  // then mesh_conv2 and the head chunk by chunk: everything after mesh_conv1 is per face except
+  // conv_out's face-axis convolutions, which reach 4 faces to each side. Chunks keep the
+  // temporaries in cache and the process's fresh pages few (a first touch costs about 0.55 s
+  // per GiB on these machines); the 1792-channel map is never materialised for the whole mesh.
+  const int64_t* neighbors = in.neighbors.contiguous().data_ptr<int64_t>();
+  torch::Tensor s1 = torch::empty({1, mesh_conv_[0].combination.weight.size(0), f}, x.options());
+  torch::Tensor t1 = torch::empty({1, mesh_conv_[0].aggregation.weight.size(0), f}, x.options());
+  for (int64_t lo = 0; lo < f; lo += kFaceChunk) {
+    const int64_t hi = std::min(f, lo + kFaceChunk);
+    torch::Tensor sc, tc;
+    mesh_conv_block(mesh_conv_[0], s0, t0, x, neighbors, lo, hi, &sc, &tc);
+    s1.narrow(2, lo, hi - lo).copy_(sc);
+    t1.narrow(2, lo, hi - lo).copy_(tc);
   }
   tm.mesh_conv = lap(clock);
 
-  // Tensors are released as soon as they are used: [1,1024,F] maps are 134 MB at F = 32,868.
-  torch::Tensor h;
-  {
-    torch::Tensor s3 = conv1d_relu(torch::cat({s, st}, 1), fusion_);
-    st.reset();
-    torch::Tensor cat = torch::cat({s1, s, s3}, 1);
-    s1.reset();
-    s.reset();
-    s3.reset();
-    h = conv1d_relu(cat, concat_);
+  constexpr int64_t kHalo = 4;  // conv_out: k = 5, 3, 3
+  torch::Tensor out = torch::empty({1, f}, x.options());
+  double block2 = 0;
+  for (int64_t a = 0; a < f; a += kFaceChunk) {
+    const int64_t b = std::min(f, a + kFaceChunk);
+    const int64_t lo = std::max<int64_t>(0, a - kHalo), hi = std::min(f, b + kHalo);
+    const auto block_start = Clock::now();
+    torch::Tensor s2, t2;
+    mesh_conv_block(mesh_conv_[1], s1, t1, x, neighbors, lo, hi, &s2, &t2);
+    block2 += std::chrono::duration<double>(Clock::now() - block_start).count();
+    const torch::Tensor s3 = conv1d_relu(torch::cat({s2, t2}, 1), fusion_);
+    t2.reset();
+    torch::Tensor h = conv1d_relu(torch::cat({s1.narrow(2, lo, hi - lo), s2, s3}, 1), concat_);
+    // Positions a-4 .. b+4; those outside the mesh are conv_out's zero padding, and after each
+    // layer its outputs there are zeroed again, as the next layer's padding.
+    if (lo - (a - kHalo) > 0 || (b + kHalo) - hi > 0) {
+      h = torch::constant_pad_nd(h, {lo - (a - kHalo), (b + kHalo) - hi});
+    }
+    int64_t first = a - kHalo;  // position of h's column 0
+    for (size_t k = 0; k < head_out_.size(); ++k) {
+      const bool last = k + 1 == head_out_.size();
+      h = k == 0 && !head_out0_.empty() ? head_out0_.forward(h, true)
+                                        : conv1d_valid(h, head_out_[k], !last);
+      first += head_out_[k].padding;
+      const int64_t len = h.size(2);
+      if (!last && first < 0) h.narrow(2, 0, -first).zero_();
+      if (!last && first + len > f) h.narrow(2, f - first, first + len - f).zero_();
+    }
+    out.narrow(1, a, b - a).copy_(torch::sigmoid(h.reshape({1, b - a})));
   }
-  h = head_out0_.empty() ? conv1d_relu(h, head_out_[0]) : head_out0_.forward(h, true);
-  h = conv1d_relu(h, head_out_[1]);
-  h = conv1d_relu(h, head_out_[2], /*relu=*/false);
-  const torch::Tensor out = torch::sigmoid(h.squeeze(1));
-  tm.head = lap(clock);
+  tm.mesh_conv += block2;
+  tm.head = lap(clock) - block2;
   return out;
 }
 

@@ -30,7 +30,7 @@ class WinogradConv1d {
   WinogradConv1d() = default;
   /// `conv`: weight [O,C,r], bias [O], its padding; m outputs per tile (n = m + r - 1 <= 8).
   WinogradConv1d(const FoldedConv& conv, int m);
-  /// [1,C,F] contiguous -> relu?(conv1d(x, w, b, padding)) [1,O,F].
+  /// [1,C,L] -> relu?(conv1d(x, w, b, padding)) [1,O,L + 2 padding - r + 1].
   torch::Tensor forward(const torch::Tensor& x, bool relu) const;
   bool empty() const { return weights_.empty(); }
 
@@ -68,6 +68,13 @@ class FastNet {
   struct MeshConv {
     FoldedConv combination, concat, aggregation;
   } mesh_conv_[2];
+  /// Faces per chunk of the per-face stages (mesh_conv and the head).
+  static constexpr int64_t kFaceChunk = 4096;
+  /// One MeshConvolution block for faces [lo, hi) of [1,C,F] inputs: spatial and structural
+  /// outputs [1,O,hi-lo], the structural neighbours gathered from the whole mesh.
+  static void mesh_conv_block(const MeshConv& mc, const torch::Tensor& s, const torch::Tensor& st,
+                              const torch::Tensor& x, const int64_t* neighbors, int64_t lo,
+                              int64_t hi, torch::Tensor* s_out, torch::Tensor* st_out);
 };
 
 }  // namespace texsal::nn
