@@ -111,7 +111,8 @@ TEST(Network, FastTexturePathEqualsGridSampleGraphOnOpenUvs) {
     }
   }
   const int64_t f = 40;
-  const torch::Tensor texture = torch::rand({1, 3, 32, 48});
+  // 150 rows: the fast latent map runs in bands of 64 rows with a halo, and this crosses two.
+  const torch::Tensor texture = torch::rand({1, 3, 150, 48});
   const torch::Tensor uv = (torch::rand({1, f, 9, 9, 3}) * 2.6 - 1.3).index_put_({"...", 2}, 0.0);
   nn::FastNet fast(net);
   torch::NoGradGuard g;

@@ -342,12 +342,37 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
                                         PredictTimings* tm) {
   auto clock = Clock::now();
   // Latent code map at full resolution, channels-last so one sample reads 16 contiguous floats.
-  torch::Tensor latent = texture;
-  for (const FoldedConv& c : texture_conv_) latent = conv2d_relu(latent, c);
+  // In bands of rows with a halo (the 7x7 and 3x3 convolutions reach 4 rows): the full-size
+  // intermediate maps (67 MB each at 1024^2) are never allocated.
+  const int64_t h = texture.size(2), w = texture.size(3), f = uv_grid.size(1);
+  int64_t halo = 0;
+  for (const FoldedConv& c : texture_conv_) halo += c.padding;
+  const torch::Tensor hwc =
+      torch::empty({h, w, texture_conv_.back().weight.size(0)}, texture.options());
+  constexpr int64_t kBand = 64;
+  for (int64_t a = 0; a < h; a += kBand) {
+    const int64_t b = std::min(h, a + kBand);
+    const int64_t lo = std::max<int64_t>(0, a - halo), hi = std::min(h, b + halo);
+    torch::Tensor band = texture.narrow(2, lo, hi - lo);
+    // Rows outside the image are the first convolution's zero padding.
+    if (lo > a - halo || hi < b + halo) {
+      band = torch::constant_pad_nd(band, {0, 0, lo - (a - halo), (b + halo) - hi});
+    }
+    int64_t first = a - halo;  // image row of the band's row 0
+    for (size_t k = 0; k < texture_conv_.size(); ++k) {
+      const FoldedConv& c = texture_conv_[k];
+      const std::vector<int64_t> pad = {0, c.padding};
+      band = torch::conv2d(band, c.weight, c.bias, 1, pad).relu_();
+      first += c.padding;
+      const int64_t rows = band.size(2);
+      if (k + 1 < texture_conv_.size()) {  // rows outside: the next convolution's padding
+        if (first < 0) band.narrow(2, 0, -first).zero_();
+        if (first + rows > h) band.narrow(2, h - first, first + rows - h).zero_();
+      }
+    }
+    hwc.narrow(0, a, b - a).copy_(band[0].permute({1, 2, 0}));
+  }
   if (tm) tm->texture_conv = lap(clock);
-  const torch::Tensor hwc = latent[0].permute({1, 2, 0}).contiguous();  // [H,W,16]
-  latent = torch::Tensor();
-  const int64_t h = hwc.size(0), w = hwc.size(1), f = uv_grid.size(1);
   constexpr int kC = 16, kS = 8;  // only samples i, j < 8 reach the output (REFERENCE_MODEL 1.3E)
   const float* lat = hwc.data_ptr<float>();
   const torch::Tensor grid_c = uv_grid.contiguous();
