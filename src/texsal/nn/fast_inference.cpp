@@ -82,17 +82,31 @@ std::vector<FoldedConv> fold_sequential(const torch::nn::Sequential& seq,
   return out;
 }
 
+// oneDNN's convolution, called directly. at::conv1d / conv2d hand 1x1 convolutions to a
+// BLAS-based kernel when torch runs one thread (ATen's heuristic), and this machine's BLAS is the
+// reference one (DESIGN.md): 4 instead of 103 GFLOP/s at 1792 -> 1024 channels on one thread.
+torch::Tensor dnn_conv2d(const torch::Tensor& x, const torch::Tensor& w, const torch::Tensor& b,
+                         int64_t pad_h, int64_t pad_w) {
+  const c10::optional<torch::Tensor> bias =
+      b.defined() ? c10::optional<torch::Tensor>(b) : c10::optional<torch::Tensor>();
+  return at::mkldnn_convolution(x, w, bias, {pad_h, pad_w}, {1, 1}, {1, 1}, 1);
+}
+torch::Tensor dnn_conv1d(const torch::Tensor& x, const torch::Tensor& w, const torch::Tensor& b,
+                         int64_t pad) {
+  return dnn_conv2d(x.unsqueeze(2), w.unsqueeze(2), b, 0, pad).squeeze(2);
+}
+
 torch::Tensor conv1d_relu(const torch::Tensor& x, const FoldedConv& c, bool relu = true) {
   torch::Tensor y;
   const int64_t k = c.weight.size(2);
   if (k == 1) {
-    y = torch::conv1d(x, c.weight, c.bias, 1, c.padding);
+    y = dnn_conv1d(x, c.weight, c.bias, c.padding);
   } else {
     // oneDNN runs k > 1 convolutions along a long axis at a third of its 1x1 speed, so: one 1x1
     // convolution producing every tap's output (weight [k*O, C, 1], taps_ in FastNet), then a
     // shifted sum of the k slices with zero padding at both ends.
     const int64_t o = c.weight.size(0), f = x.size(2);
-    const torch::Tensor taps = torch::conv1d(x, c.taps, {});  // [1, k*O, F]
+    const torch::Tensor taps = dnn_conv1d(x, c.taps, {}, 0);  // [1, k*O, F]
     y = c.bias.reshape({1, o, 1}).expand({1, o, f}).contiguous();
     for (int64_t t = 0; t < k; ++t) {
       const int64_t d = t - c.padding;  // out[f] += tap_t[f + d]
@@ -109,14 +123,14 @@ torch::Tensor conv1d_valid(const torch::Tensor& x, const FoldedConv& c, bool rel
   const int64_t k = c.weight.size(2);
   if (k == 1) return conv1d_relu(x, FoldedConv{c.weight, c.bias, 0, {}}, relu);
   const int64_t o = c.weight.size(0), len = x.size(2) - k + 1;
-  const torch::Tensor taps = torch::conv1d(x, c.taps, {});  // [1, k*O, L]
+  const torch::Tensor taps = dnn_conv1d(x, c.taps, {}, 0);  // [1, k*O, L]
   torch::Tensor y = c.bias.reshape({1, o, 1}).expand({1, o, len}).contiguous();
   for (int64_t t = 0; t < k; ++t) y.add_(taps.narrow(1, t * o, o).narrow(2, t, len));
   return relu ? y.relu_() : y;
 }
 
 torch::Tensor conv2d_relu(const torch::Tensor& x, const FoldedConv& c) {
-  return torch::conv2d(x, c.weight, c.bias, 1, c.padding).relu_();
+  return dnn_conv2d(x, c.weight, c.bias, c.padding, c.padding).relu_();
 }
 
 torch::Tensor mlp(torch::Tensor x, const std::vector<FoldedConv>& layers) {
@@ -267,7 +281,7 @@ torch::Tensor WinogradConv1d::forward(const torch::Tensor& x_in, bool relu) cons
   });
   std::vector<torch::Tensor> products(n);
   for (int xi = 0; xi < n; ++xi) {
-    products[xi] = torch::conv1d(v.narrow(1, xi * c, c), weights_[xi]).contiguous();  // [1,O,T]
+    products[xi] = dnn_conv1d(v.narrow(1, xi * c, c), weights_[xi], {}, 0).contiguous();  // [1,O,T]
   }
   v = torch::Tensor();
   torch::Tensor y = torch::empty({1, o, f_out}, x.options());
@@ -361,8 +375,7 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
     int64_t first = a - halo;  // image row of the band's row 0
     for (size_t k = 0; k < texture_conv_.size(); ++k) {
       const FoldedConv& c = texture_conv_[k];
-      const std::vector<int64_t> pad = {0, c.padding};
-      band = torch::conv2d(band, c.weight, c.bias, 1, pad).relu_();
+      band = dnn_conv2d(band, c.weight, c.bias, 0, c.padding).relu_();
       first += c.padding;
       const int64_t rows = band.size(2);
       if (k + 1 < texture_conv_.size()) {  // rows outside: the next convolution's padding
