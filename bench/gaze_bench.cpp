@@ -226,16 +226,21 @@ int main(int argc, char** argv) {
       const std::vector<GazeLog> logs = read_logs(paths, threads);
       result = process_gaze(mesh, stimulus, logs, names, defaults);
     });
-    int64_t kernel_samples = 0;
-    for (const auto& p : result.participants) kernel_samples += p.stats.kernel_samples;
+    int64_t kernel_samples = 0, occlusion_rays = 0;
+    for (const auto& p : result.participants) {
+      kernel_samples += p.stats.kernel_samples;
+      occlusion_rays += p.stats.occlusion_rays;
+    }
     const double rate = samples / t.wall, cpu_rate = samples / t.cpu;
     std::printf(
         "END TO END (parse + scene build + rays + I-VT + cone kernel, defaults, %d threads; "
-        "%.1f%% of samples in fixations):\n"
+        "%.1f%% of samples in fixations, %.0f occlusion rays per fixation sample):\n"
         "  %.0f samples/s wall -> study of 8.64 M samples in %.0f s; %.0f samples per "
         "CPU-second -> %.0f s on %d dedicated cores; %s\n",
-        threads, 100.0 * kernel_samples / samples, rate, kStudySamples / rate, cpu_rate,
-        kStudySamples / (cpu_rate * threads), threads, load().c_str());
+        threads, 100.0 * kernel_samples / samples,
+        static_cast<double>(occlusion_rays) / std::max<int64_t>(1, kernel_samples), rate,
+        kStudySamples / rate, cpu_rate, kStudySamples / (cpu_rate * threads), threads,
+        load().c_str());
   }
   // 4b. The command: mesh file, stimulus and logs on disk, every output written.
   if (only != "cone") {
@@ -271,21 +276,36 @@ int main(int argc, char** argv) {
   if (only != "all") return 0;
 
   // 5. Variants, process_gaze only.
-  for (const std::string kernel : {"cone --visibility-reuse 0.03", "cone --visibility-reuse 0",
-                                   "cone without occlusion (ablation)", "rays"}) {
+  struct Variant {
+    const char* name;
+    KernelType type;
+    bool occlusion;
+    double reuse_m;
+  };
+  for (const Variant& v :
+       {Variant{"cone --visibility-reuse 0.01", KernelType::kCone, true, 0.01},
+        Variant{"cone --visibility-reuse 0.1", KernelType::kCone, true, 0.1},
+        Variant{"cone --visibility-reuse 0", KernelType::kCone, true, 0.0},
+        Variant{"cone without occlusion (ablation)", KernelType::kCone, false, 0.0},
+        Variant{"rays", KernelType::kRays, true, 0.0}}) {
     GazeOptions opt = defaults;
-    opt.kernel.type = kernel == "rays" ? KernelType::kRays : KernelType::kCone;
-    opt.kernel.occlusion = kernel.find("without") == std::string::npos;
-    if (kernel.find("0.03") != std::string::npos) opt.kernel.visibility_reuse_m = 0.03;
-    if (kernel.find("reuse 0") != std::string::npos && kernel.find("0.03") == std::string::npos)
-      opt.kernel.visibility_reuse_m = 0.0;
-    const Timing t = measure(runs, [&] { process_gaze(mesh, stimulus, study.logs, names, opt); });
+    opt.kernel.type = v.type;
+    opt.kernel.occlusion = v.occlusion;
+    opt.kernel.visibility_reuse_m = v.reuse_m;
+    GazeStudy result;
+    const Timing t =
+        measure(runs, [&] { result = process_gaze(mesh, stimulus, study.logs, names, opt); });
     const double rate = samples / t.wall, cpu_rate = samples / t.cpu;
+    int64_t kernel_samples = 0, occlusion_rays = 0;
+    for (const auto& p : result.participants) {
+      kernel_samples += p.stats.kernel_samples;
+      occlusion_rays += p.stats.occlusion_rays;
+    }
     std::printf(
         "process_gaze, --kernel %s: %.0f samples/s wall (%.0f s for the study), %.0f per "
-        "CPU-second (%.0f s on %d cores); %s\n",
-        kernel.c_str(), rate, kStudySamples / rate, cpu_rate, kStudySamples / (cpu_rate * threads),
-        threads, load().c_str());
+        "CPU-second (%.0f s on %d cores), %.0f occlusion rays per fixation sample; %s\n",
+        v.name, rate, kStudySamples / rate, cpu_rate, kStudySamples / (cpu_rate * threads), threads,
+        static_cast<double>(occlusion_rays) / std::max<int64_t>(1, kernel_samples), load().c_str());
   }
   return 0;
 }

@@ -350,8 +350,9 @@ void add_gaze_command(CLI::App& app) {
   cmd->add_option("--rays-per-sample", k.rays_per_sample, "Rays per sample for --kernel rays")
       ->capture_default_str();
   cmd->add_option("--visibility-reuse", k.visibility_reuse_m,
-                  "Reuse a face's occlusion test while the eye stays within this many metres (0: "
-                  "test every sample)")
+                  "Within a fixation, test occlusion exactly at samples this many metres of eye "
+                  "motion apart; samples between take a face's visibility from those two tests "
+                  "where they agree and test it themselves where not (0: test every sample)")
       ->capture_default_str();
   cmd->add_option("--threads", a->options.threads, "Threads (0 = all cores)")
       ->capture_default_str();

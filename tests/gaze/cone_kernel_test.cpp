@@ -191,35 +191,70 @@ TEST(ConeKernel, FrontQueryEqualsABruteForceLoopAndCullsBackFacingSubtrees) {
   EXPECT_GT(total, 1000);
 }
 
-TEST(ConeKernel, VisibilityReuseAcrossNearbyEyesStaysCloseToExactAndCastsFewerRays) {
-  // A sphere behind a small occluder (its silhouette sweeps across the cone as the eye moves).
-  TexturedMesh m = test::icosphere(4);
-  add_grid(m, 4, 0.15f, 1.6f);
-  const RaycastDevice device;
-  const RaycastScene scene(device, m);
-  const FaceGeometry geo = compute_face_geometry(m.positions, m.faces);
-  ConeKernelOptions exact_opt, reuse_opt;
-  exact_opt.visibility_reuse_m = 0.0;
-  reuse_opt.visibility_reuse_m = 0.01;  // 1 cm at 0.35 m per unit
-  const ConeKernel exact(scene, geo.centers, geo.normals, exact_opt, 0.35);
-  const ConeKernel reuse(scene, geo.centers, geo.normals, reuse_opt, 0.35);
-  std::vector<double> a(m.num_faces(), 0.0), b(m.num_faces(), 0.0);
-  ConeScratch sa, sb;
-  for (int i = 0; i < 60; ++i) {
-    // 4 mm steps (0.0114 units), as a 120 Hz sample of a walking observer.
-    const Eigen::Vector3f eye(-0.35f + 0.0114f * i, 0.05f, 4.0f);
-    const Eigen::Vector3f dir = (Eigen::Vector3f(0, 0, 1) - eye).normalized();
-    exact.accumulate(eye, dir, 1.0 / 120, a.data(), sa);
-    reuse.accumulate(eye, dir, 1.0 / 120, b.data(), sb);
+// A sphere behind a small occluder whose shadow sweeps across the cone as the eye walks: 60
+// samples of one fixation, 4 mm apart (0.0114 units at 0.35 m per unit), as at 120 Hz.
+struct SweepRig {
+  TexturedMesh mesh;
+  RaycastDevice device;
+  std::unique_ptr<RaycastScene> scene;
+  FaceGeometry geo;
+  std::vector<KernelSample> samples;
+  SweepRig() : mesh(test::icosphere(4)) {
+    add_grid(mesh, 4, 0.05f, 1.6f);  // its shadow is narrower than the cone
+    scene = std::make_unique<RaycastScene>(device, mesh);
+    geo = compute_face_geometry(mesh.positions, mesh.faces);
+    for (int i = 0; i < 60; ++i) {
+      KernelSample s;
+      s.eye = Eigen::Vector3f(-0.35f + 0.0114f * i, 0.05f, 4.0f);
+      s.dir = (Eigen::Vector3f(0, 0, 1) - s.eye).normalized();
+      s.dt = 1.0 / 120;
+      s.id = static_cast<uint64_t>(i);
+      samples.push_back(s);
+    }
   }
-  double diff = 0, total = 0;
-  for (int32_t f = 0; f < m.num_faces(); ++f) {
-    diff += std::abs(a[f] - b[f]);
-    total += a[f];
+  // The map of the fixation with `reuse_m`, and the rays it cast.
+  std::vector<double> run(double reuse_m, bool occlusion, int64_t* rays = nullptr) const {
+    ConeKernelOptions opt;
+    opt.visibility_reuse_m = reuse_m;
+    opt.occlusion = occlusion;
+    const ConeKernel kernel(*scene, geo.centers, geo.normals, opt, 0.35);
+    std::vector<double> out(mesh.num_faces(), 0.0);
+    ConeScratch s;
+    kernel.accumulate_fixation(samples.data(), static_cast<int64_t>(samples.size()), out.data(), s);
+    if (rays) *rays = s.rays_cast;
+    return out;
   }
-  EXPECT_GT(total, 0.1);
-  EXPECT_LT(diff / total, 0.01);
-  EXPECT_LT(sb.rays_cast * 2, sa.rays_cast);
+};
+
+TEST(ConeKernel, VisibilityReuseOnAStraightWalkEqualsExactAndCastsFewerRays) {
+  const SweepRig rig;
+  // Exact: every sample tests every candidate, as accumulate() one sample at a time does.
+  int64_t exact_rays = 0, reuse_rays = 0;
+  const std::vector<double> exact = rig.run(0.0, true, &exact_rays);
+  {
+    ConeKernelOptions opt;
+    const ConeKernel kernel(*rig.scene, rig.geo.centers, rig.geo.normals, opt, 0.35);
+    std::vector<double> one(rig.mesh.num_faces(), 0.0);
+    ConeScratch s;
+    for (const KernelSample& k : rig.samples) kernel.accumulate(k.eye, k.dir, k.dt, one.data(), s);
+    EXPECT_EQ(one, exact);
+    EXPECT_EQ(s.rays_cast, exact_rays);
+  }
+  // The shadow edge crosses face centres inside brackets (faces lit for part of the walk).
+  const std::vector<double> unoccluded = rig.run(0.0, false);
+  int partly = 0;
+  for (int32_t f = 0; f < rig.mesh.num_faces(); ++f)
+    partly += exact[f] > 0 && exact[f] < unoccluded[f] * (1 - 1e-6);
+  EXPECT_GT(partly, 8);  // 14
+  // Along a straight walk a centre changes visibility at most once, so testing the bracket ends
+  // (3 cm apart: 8 samples) and the samples between ends that disagree gives the exact map.
+  const std::vector<double> reuse = rig.run(0.03, true, &reuse_rays);
+  EXPECT_EQ(reuse, exact);
+  EXPECT_LT(reuse_rays * 4, exact_rays);
+  // A longer reach casts fewer rays still, and the map stays exact.
+  int64_t long_rays = 0;
+  EXPECT_EQ(rig.run(0.1, true, &long_rays), exact);
+  EXPECT_LT(long_rays, reuse_rays);
 }
 
 TEST(ConeKernel, RaysKernelSpreadsTheSampleWeightOverHitFaces) {

@@ -141,7 +141,7 @@ TEST(GazeMaps, StudyIsScaledToMaxOneAndANeverSeenMeshIsAnError) {
 }
 
 TEST(GazeMaps, StudyDoesNotDependOnTheThreadCountAndReportsProgressInOrder) {
-  // Logs run in parallel, each on one thread with one visibility cache: bit-for-bit the
+  // Logs run in parallel, each on one thread, fixation after fixation: bit-for-bit the
   // single-thread result for any thread count.
   TexturedMesh sphere = test::icosphere(4);
   std::vector<float> attention(sphere.num_faces(), 1.f);
@@ -173,8 +173,9 @@ TEST(GazeMaps, StudyDoesNotDependOnTheThreadCountAndReportsProgressInOrder) {
   for (float v : results[0].saliency) total += v;
   EXPECT_GT(total, 10.0);
 
-  // One log split over threads: chunks of 64 samples, each with an empty cache. The same on
-  // every run, and within the visibility-reuse tolerance of the single-thread map.
+  // One log split over threads: the fixations are shared out, and each is processed on its own
+  // (nothing carried from one to the next), so only the rounding of the per-thread sums differs
+  // from the single-thread map.
   GazeOptions opt;
   const GazeProcessor proc(sphere, study.stimulus, opt);
   const ParticipantMaps one = proc.process(study.logs[0], "p0", 1);
@@ -187,8 +188,10 @@ TEST(GazeMaps, StudyDoesNotDependOnTheThreadCountAndReportsProgressInOrder) {
     sum += one.kernel[f];
   }
   EXPECT_GT(sum, 0.1);
-  EXPECT_LT(diff / sum, 0.01);
-  EXPECT_LT(diff_again / sum, 1e-12);  // rounding of the per-thread sums only
+  EXPECT_LT(diff / sum, 1e-12);
+  EXPECT_LT(diff_again / sum, 1e-12);
+  EXPECT_EQ(one.stats.occlusion_rays, two.stats.occlusion_rays);
+  EXPECT_GT(one.stats.occlusion_rays, 0);
   EXPECT_EQ(one.dwell, two.dwell);
 }
 

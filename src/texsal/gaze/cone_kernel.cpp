@@ -34,7 +34,7 @@ CentreTree::CentreTree(const std::vector<float>& points, const std::vector<float
   nodes_.reserve(2 * static_cast<size_t>(n) / std::max(1, leaf_size) + 2);
   build(0, n, std::max(1, leaf_size), points);
   auto gather = [&](const std::vector<float>& src, int c, std::vector<float>& dst) {
-    dst.resize(n);
+    dst.assign(static_cast<size_t>(n) + 3, 0.f);  // padded for 4-wide loads
     for (int32_t k = 0; k < n; ++k) dst[k] = src[3 * static_cast<size_t>(order_[k]) + c];
   };
   gather(points, 0, x_);
@@ -105,12 +105,16 @@ int32_t CentreTree::build(int32_t begin, int32_t end, int leaf_size,
   return id;
 }
 
-void ConeScratch::forget() {
+void VisibilityTable::clear(size_t slots) {
+  if (stamp.size() != slots) {
+    stamp.assign(slots, 0);
+    visible.assign(slots, 0);
+    generation = 0;
+  }
   if (++generation == 0) {  // wrapped: clear the stamps
     std::fill(stamp.begin(), stamp.end(), 0);
     generation = 1;
   }
-  cache_eye = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
 }
 
 ConeKernel::ConeKernel(const RaycastScene& scene, std::vector<float> centers,
@@ -131,18 +135,60 @@ ConeKernel::ConeKernel(const RaycastScene& scene, std::vector<float> centers,
   if (options_.type == KernelType::kRays && options_.rays_per_sample < 1) {
     throw InvalidInputError("--rays-per-sample must be >= 1");
   }
+  const float pi = static_cast<float>(std::acos(-1.0));
+  const float sigma = static_cast<float>(options_.sigma_deg) * pi / 180.f;
+  cutoff_ = sigma * static_cast<float>(options_.cutoff_sigmas);
+  inv2s2_ = 1.f / (2.f * sigma * sigma);
+}
+
+template <typename Visit>
+void ConeKernel::query(const Eigen::Vector3f& eye, const Eigen::Vector3f& dir,
+                       Visit&& visit) const {
+  tree_.query_front_angle(eye, dir, cutoff_,
+                          [&](int32_t k, int32_t, float th2) { visit(k, th2 * inv2s2_); });
+}
+
+void ConeKernel::test_slots(const Eigen::Vector3f& eye, VisibilityTable& t, ConeScratch& s) const {
+  const int64_t n = static_cast<int64_t>(s.slots.size());
+  if (n == 0) return;
+  s.rays.resize(n);
+  for (int64_t j = 0; j < n; ++j) {
+    Ray& r = s.rays[j];
+    r.origin = eye;
+    r.dir = tree_.point(s.slots[j]) - eye;
+    r.tnear = 0.f;
+    r.tfar = 1.f - 1e-4f;  // stop just short of the centre: the face itself does not block
+  }
+  s.occluded.resize(n);
+  // Rays from one eye to nearby centres, yet Embree's incoherent mode is faster here (measured
+  // 1.5x over the coherent flag on the dataset-sized sphere).
+  scene_.occluded_packets(s.rays.data(), n, s.occluded.data(), false);
+  s.rays_cast += n;
+  for (int64_t j = 0; j < n; ++j) {
+    const int32_t k = s.slots[j];
+    t.stamp[k] = t.generation;
+    t.visible[k] = s.occluded[j] ? 0 : 1;
+  }
+}
+
+int64_t ConeKernel::add_weights(double dt, const int32_t* cand, const float* expo, int64_t nc,
+                                const uint8_t* blocked, double* out) const {
+  int64_t touched = 0;
+  for (int64_t i = 0; i < nc; ++i) {
+    if (blocked && blocked[i]) continue;
+    out[tree_.index(cand[i])] += dt * std::exp(-expo[i]);
+    ++touched;
+  }
+  return touched;
 }
 
 int64_t ConeKernel::accumulate(const Eigen::Vector3f& eye, const Eigen::Vector3f& dir_in, double dt,
                                double* out, ConeScratch& s, uint64_t sample_id) const {
-  const float pi = static_cast<float>(std::acos(-1.0));
-  const float sigma = static_cast<float>(options_.sigma_deg) * pi / 180.f;
-  const float cutoff = sigma * static_cast<float>(options_.cutoff_sigmas);
   const Eigen::Vector3f dir = dir_in.normalized();
-  const float inv2s2 = 1.f / (2.f * sigma * sigma);
-
   if (options_.type == KernelType::kRays) {
     // Orthonormal frame around dir, Gaussian angular offsets truncated at the cutoff.
+    const float sigma = cutoff_ / static_cast<float>(options_.cutoff_sigmas);
+    const float cutoff = cutoff_;
     const Eigen::Vector3f a =
         std::abs(dir.x()) < 0.9f ? Eigen::Vector3f::UnitX() : Eigen::Vector3f::UnitY();
     const Eigen::Vector3f t1 = dir.cross(a).normalized();
@@ -173,75 +219,111 @@ int64_t ConeKernel::accumulate(const Eigen::Vector3f& eye, const Eigen::Vector3f
   }
 
   s.cand.clear();
-  s.rays.clear();
-  s.ray_slot.clear();
-  const bool occlusion = options_.occlusion;
-  const bool reuse = occlusion && reuse_local_ > 0.f;
-  if (reuse) {
-    const size_t nf = static_cast<size_t>(tree_.size());
-    if (s.stamp.size() != nf) {
-      s.stamp.assign(nf, 0);
-      s.visible.assign(nf, 0);
-      s.generation = std::max<uint32_t>(1, s.generation);
-    }
-    if (!((eye - s.cache_eye).norm() <= reuse_local_)) {
-      s.forget();
-      s.cache_eye = eye;
-    }
-  }
-  tree_.query_front(eye, dir, cutoff, [&](int32_t k, int32_t) { s.cand.push_back(k); });
+  s.expo.clear();
+  query(eye, dir, [&](int32_t k, float e) {
+    s.cand.push_back(k);
+    s.expo.push_back(e);
+  });
   const int64_t nc = static_cast<int64_t>(s.cand.size());
   s.candidates += nc;
-  s.state.assign(nc, 0);
-  if (occlusion) {
-    for (int64_t i = 0; i < nc; ++i) {
-      const int32_t k = s.cand[i];
-      const Eigen::Vector3f to_c = tree_.point(k) - eye;
-      if (reuse && s.stamp[k] == s.generation) {
-        s.state[i] = s.visible[k] ? 0 : 1;
-        continue;
-      }
-      s.state[i] = 2;
-      Ray r;
-      r.origin = eye;
-      r.dir = to_c;
-      r.tnear = 0.f;
-      r.tfar = 1.f - 1e-4f;  // stop just short of the centre: the face itself does not block
-      s.rays.push_back(r);
-      s.ray_slot.push_back(static_cast<int32_t>(i));
-    }
-  }
-  const int64_t nr = static_cast<int64_t>(s.rays.size());
-  if (nr > 0) {
-    std::vector<uint8_t>& occ = s.occluded;
-    occ.resize(nr);
-    // Rays from one eye to nearby centres, yet Embree's incoherent mode is faster here (measured
-    // 1.5x over the coherent flag on the dataset-sized sphere).
-    scene_.occluded_packets(s.rays.data(), nr, occ.data(), false);
-    s.rays_cast += nr;
-    for (int64_t j = 0; j < nr; ++j) {
-      const int32_t i = s.ray_slot[j];
-      s.state[i] = occ[j];
-      if (reuse) {
-        const int32_t k = s.cand[i];
-        s.stamp[k] = s.generation;
-        s.visible[k] = occ[j] ? 0 : 1;
-      }
-    }
-  }
+  if (!options_.occlusion) return add_weights(dt, s.cand.data(), s.expo.data(), nc, nullptr, out);
+  s.start.clear(static_cast<size_t>(tree_.size()));
+  s.slots.assign(s.cand.begin(), s.cand.end());
+  test_slots(eye, s.start, s);
+  s.state.resize(nc);
+  for (int64_t i = 0; i < nc; ++i) s.state[i] = s.start.visible[s.cand[i]] ? 0 : 1;
+  return add_weights(dt, s.cand.data(), s.expo.data(), nc, s.state.data(), out);
+}
+
+int64_t ConeKernel::accumulate_fixation(const KernelSample* smp, int64_t n, double* out,
+                                        ConeScratch& s) const {
   int64_t touched = 0;
-  for (int64_t i = 0; i < nc; ++i) {
-    if (s.state[i] != 0) continue;
-    const int32_t k = s.cand[i];
-    const Eigen::Vector3f to_c = tree_.point(k) - eye;
-    // theta^2 from t = tan(theta) = |c x d| / (c . d): atan(t)^2 = t^2 (1 - 2 t^2 / 3 + 23 t^4 /
-    // 45) to O(t^8) (1e-11 relative at the 3 deg cut-off), exact where acos of a float cosine loses
-    // precision, and no transcendental call but the exp.
-    const float along = to_c.dot(dir);
-    const float t2 = to_c.cross(dir).squaredNorm() / (along * along);
-    const float th2 = t2 * (1.f - t2 * (2.f / 3.f - t2 * (23.f / 45.f)));
-    out[tree_.index(k)] += dt * std::exp(-th2 * inv2s2);
-    ++touched;
+  if (options_.type == KernelType::kRays || !options_.occlusion || !(reuse_local_ > 0.f)) {
+    for (int64_t i = 0; i < n; ++i)
+      touched += accumulate(smp[i].eye, smp[i].dir, smp[i].dt, out, s, smp[i].id);
+    return touched;
+  }
+  constexpr int64_t kMaxBracket = 64;  // samples; bounds the memory when the eye stands still
+  const size_t nf = static_cast<size_t>(tree_.size());
+  const float reuse2 = reuse_local_ * reuse_local_;
+  s.start.clear(nf);  // tests from the eye of sample a
+  int64_t a = 0;
+  while (a < n) {
+    const Eigen::Vector3f& ea = smp[a].eye;
+    int64_t b = a;
+    while (b + 1 < n && b + 1 - a <= kMaxBracket && (smp[b + 1].eye - ea).squaredNorm() <= reuse2)
+      ++b;
+    const int64_t last = b == a ? a : b - 1;  // samples a..last are weighted here
+    // Candidates of samples a..last; the union is what must be tested from both ends.
+    s.cand.clear();
+    s.expo.clear();
+    s.cand_begin.assign(1, 0);
+    s.slots.clear();
+    std::vector<int32_t>& at_end = s.ray_index;  // the union, to test from b's eye
+    at_end.clear();
+    if (b > a) s.end.clear(nf);
+    for (int64_t i = a; i <= last; ++i) {
+      const Eigen::Vector3f dir = smp[i].dir.normalized();
+      const Eigen::Vector3f& eye = smp[i].eye;
+      query(eye, dir, [&](int32_t k, float e) {
+        s.cand.push_back(k);
+        s.expo.push_back(e);
+        if (!s.start.has(k)) {
+          s.start.stamp[k] = s.start.generation;  // tested below
+          s.slots.push_back(k);
+        }
+        if (b > a && !s.end.has(k)) {
+          s.end.stamp[k] = s.end.generation;
+          at_end.push_back(k);
+        }
+      });
+      s.cand_begin.push_back(static_cast<int64_t>(s.cand.size()));
+    }
+    s.candidates += static_cast<int64_t>(s.cand.size());
+    test_slots(ea, s.start, s);
+    if (b > a) {
+      s.slots.swap(at_end);
+      test_slots(smp[b].eye, s.end, s);
+    }
+    for (int64_t i = a; i <= last; ++i) {
+      const int32_t* cand = s.cand.data() + s.cand_begin[i - a];
+      const float* expo = s.expo.data() + s.cand_begin[i - a];
+      const int64_t nc = s.cand_begin[i - a + 1] - s.cand_begin[i - a];
+      const Eigen::Vector3f& eye = smp[i].eye;
+      s.state.resize(nc);
+      s.rays.clear();
+      s.ray_index.clear();
+      for (int64_t j = 0; j < nc; ++j) {
+        const int32_t k = cand[j];
+        const uint8_t vs = s.start.visible[k];
+        if (i == a || vs == s.end.visible[k]) {
+          s.state[j] = vs ? 0 : 1;
+          continue;
+        }
+        Ray r;  // the ends disagree: test this sample
+        r.origin = eye;
+        r.dir = tree_.point(k) - eye;
+        r.tnear = 0.f;
+        r.tfar = 1.f - 1e-4f;
+        s.rays.push_back(r);
+        s.ray_index.push_back(static_cast<int32_t>(j));
+      }
+      const int64_t nr = static_cast<int64_t>(s.rays.size());
+      if (nr > 0) {
+        s.occluded.resize(nr);
+        scene_.occluded_packets(s.rays.data(), nr, s.occluded.data(), false);
+        s.rays_cast += nr;
+        for (int64_t r = 0; r < nr; ++r) s.state[s.ray_index[r]] = s.occluded[r];
+      }
+      touched += add_weights(smp[i].dt, cand, expo, nc, s.state.data(), out);
+    }
+    if (b == a) {
+      ++a;
+      s.start.clear(nf);
+    } else {
+      std::swap(s.start, s.end);
+      a = b;
+    }
   }
   return touched;
 }

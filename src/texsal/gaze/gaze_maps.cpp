@@ -80,8 +80,10 @@ ParticipantMaps GazeProcessor::process(const GazeLog& log, const std::string& na
   st.fixations = static_cast<int64_t>(ivt.fixations.size());
 
   std::vector<int64_t> counted;
+  std::vector<int64_t> fixation_begin;  // per fixation: offset into counted (+ end)
   for (const IvtFixation& f : ivt.fixations) {
     st.fixation_time_s += f.duration_s();
+    fixation_begin.push_back(static_cast<int64_t>(counted.size()));
     for (int64_t i = f.first; i <= f.last; ++i)
       if (valid[i]) counted.push_back(i);
     FixationRecord rec;
@@ -107,32 +109,36 @@ ParticipantMaps GazeProcessor::process(const GazeLog& log, const std::string& na
   for (int64_t i : counted)
     if (hits[i].face != kNone) m.dwell[hits[i].face] += ivt.sample_dt[i];
 
-  // Kernel. One thread: in sample order into the map itself, one cache throughout. Several:
-  // per-thread accumulators, chunks of 64 samples, each with an empty cache.
-  const int64_t nk = static_cast<int64_t>(counted.size());
-  if (threads == 1 || nk <= 64) {
+  // Kernel, one fixation at a time (ConeKernel::accumulate_fixation carries nothing from one to
+  // the next). One thread: in order into the map itself. Several: fixations handed out to
+  // per-thread accumulators, so only the rounding of the final sum depends on the threads.
+  fixation_begin.push_back(static_cast<int64_t>(counted.size()));
+  const int64_t nfix = static_cast<int64_t>(fixation_begin.size()) - 1;
+  std::vector<KernelSample> ks(counted.size());
+  for (size_t k = 0; k < counted.size(); ++k) {
+    const int64_t i = counted[k];
+    ks[k] = {rays[i].origin, rays[i].dir, ivt.sample_dt[i], static_cast<uint64_t>(i)};
+  }
+  auto run = [&](int64_t f, double* out, ConeScratch& scratch) {
+    kernel_->accumulate_fixation(ks.data() + fixation_begin[f],
+                                 fixation_begin[f + 1] - fixation_begin[f], out, scratch);
+  };
+  if (threads == 1 || nfix <= 1) {
     ConeScratch scratch;
-    for (int64_t k = 0; k < nk; ++k) {
-      const int64_t i = counted[k];
-      kernel_->accumulate(rays[i].origin, rays[i].dir, ivt.sample_dt[i], m.kernel.data(), scratch,
-                          static_cast<uint64_t>(i));
-    }
+    for (int64_t f = 0; f < nfix; ++f) run(f, m.kernel.data(), scratch);
+    st.occlusion_rays = scratch.rays_cast;
     return m;
   }
   std::vector<std::vector<double>> acc(threads);
   std::vector<ConeScratch> scratch(threads);
-  parallel_chunks(nk, threads, 64, [&](int64_t b, int64_t e, int t) {
+  parallel_chunks(nfix, threads, 1, [&](int64_t b, int64_t e, int t) {
     if (acc[t].empty()) acc[t].assign(num_faces_, 0.0);
-    scratch[t].forget();  // the chunk's result does not depend on the thread
-    for (int64_t k = b; k < e; ++k) {
-      const int64_t i = counted[k];
-      kernel_->accumulate(rays[i].origin, rays[i].dir, ivt.sample_dt[i], acc[t].data(), scratch[t],
-                          static_cast<uint64_t>(i));
-    }
+    for (int64_t f = b; f < e; ++f) run(f, acc[t].data(), scratch[t]);
   });
   for (const auto& a : acc)
     if (!a.empty())
       for (int32_t f = 0; f < num_faces_; ++f) m.kernel[f] += a[f];
+  for (const ConeScratch& sc : scratch) st.occlusion_rays += sc.rays_cast;
   return m;
 }
 

@@ -51,6 +51,7 @@ struct ParticipantStats {
   int64_t merged = 0;
   int64_t discarded = 0;
   int64_t kernel_samples = 0;  ///< samples that went through the kernel
+  int64_t occlusion_rays = 0;  ///< occlusion rays the cone kernel cast (statistics)
   double duration_s = 0;       ///< last minus first timestamp
   double fixation_time_s = 0;  ///< sum of fixation durations
 };
@@ -70,10 +71,9 @@ class GazeProcessor {
   GazeProcessor(const TexturedMesh& mesh, const Stimulus& stimulus, const GazeOptions& options);
   /// On options.threads threads.
   ParticipantMaps process(const GazeLog& log, const std::string& name) const;
-  /// On `threads` threads (0 = hardware concurrency). With one thread the kernel runs through the
-  /// samples in order with one visibility cache; with more, the fixation samples are split into
-  /// chunks of 64, each starting with an empty cache (ConeScratch::forget), so the map depends on
-  /// the thread count only by the rounding of the final sum.
+  /// On `threads` threads (0 = hardware concurrency). The kernel runs one fixation at a time
+  /// (ConeKernel::accumulate_fixation); with several threads the fixations are shared out to
+  /// per-thread sums, so the map depends on the thread count only by the rounding of that sum.
   ParticipantMaps process(const GazeLog& log, const std::string& name, int threads) const;
   const RaycastScene& scene() const { return *scene_; }
   const Normalization& normalization() const { return norm_; }
