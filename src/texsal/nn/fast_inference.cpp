@@ -391,13 +391,10 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
   const torch::Tensor grid_c = uv_grid.contiguous();
   const float* grid = grid_c.data_ptr<float>();
   torch::Tensor result = torch::empty({f, 64}, texture.options());
-  using torch::indexing::Slice;
-  const torch::Tensor ring = tex_ring_.reshape({1, 32, 1, 1});
-  // Ring cells of the pooled 3x3 windows: window row 0 and column 0 each hold 3 ring cells.
-  torch::Tensor ring_count = torch::zeros({1, 1, 3, 3}, texture.options());
-  ring_count.index_put_({0, 0, 0, Slice()}, 3.f);
-  ring_count.index_put_({0, 0, Slice(), 0}, 3.f);
-  const torch::Tensor ring_term = ring * ring_count;
+  constexpr int kC2 = 32, kOut = 64;  // tex_conv widths
+  TORCH_CHECK(tex_conv3_.weight.size(0) == kC2 && tex_conv7_.weight.size(0) == kOut,
+              "fast texture path: tex_conv widths other than the published 32 and 64");
+  const float* ring_value = tex_ring_.data_ptr<float>();  // [32]
   const FoldedConv conv0_nopad{tex_conv0_.weight, tex_conv0_.bias, 0, {}};
   const FoldedConv conv3_nopad{tex_conv3_.weight, tex_conv3_.bias, 0, {}};
   double sampling = 0;
@@ -444,18 +441,50 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
     // conv1x1 32->32 on the 7x7 cells that reach the pools (its padding ring is tex_ring_).
     y = conv2d_relu(y, conv3_nopad);  // [n,32,7,7]
     // AvgPool(3, stride 3, pad 1, count_include_pad) over the 11x11 map whose outer ring is the
-    // constant tex_ring_, restricted to the 3x3 windows the MaxPool(3) reads:
-    // window 0 covers [pad, ring, y0], window 1 rows y1..y3, window 2 rows y4..y6.
-    const torch::Tensor rows0 = y.index({Slice(), Slice(), Slice(0, 1)});  // [n,32,1,7]
-    const torch::Tensor rows12 =
-        y.index({Slice(), Slice(), Slice(1, 7)}).reshape({n, 32, 2, 3, 7}).sum(3);
-    const torch::Tensor r = torch::cat({rows0, rows12}, 2);  // [n,32,3,7]
-    const torch::Tensor cols0 = r.index({Slice(), Slice(), Slice(), Slice(0, 1)});
-    const torch::Tensor cols12 =
-        r.index({Slice(), Slice(), Slice(), Slice(1, 7)}).reshape({n, 32, 3, 2, 3}).sum(4);
-    const torch::Tensor pooled = (torch::cat({cols0, cols12}, 3) + ring_term) / 9.f;  // [n,32,3,3]
-    const torch::Tensor z = conv2d_relu(pooled, tex_conv7_);                          // [n,64,3,3]
-    result.narrow(0, c0, n).copy_(std::get<0>(z.reshape({n, 64, 9}).max(2)));
+    // constant tex_ring_, restricted to the 3x3 windows the MaxPool(3) reads: window 0 covers
+    // [pad, ring, y0], window 1 rows y1..y3, window 2 rows y4..y6 (likewise for columns), so
+    // each window of row 0 or column 0 holds 3 ring cells. One pass over the channels-last y.
+    y = y.contiguous(torch::MemoryFormat::ChannelsLast);  // [n,7,7,32] in memory
+    torch::Tensor pooled_hwc = torch::empty({n, 3, 3, kC2}, texture.options());
+    const float* yp = y.data_ptr<float>();
+    float* pp = pooled_hwc.data_ptr<float>();
+    at::parallel_for(0, n, 64, [&](int64_t begin, int64_t end) {
+      constexpr int kFirst[3] = {0, 1, 4}, kCount[3] = {1, 3, 3};
+      for (int64_t k = begin; k < end; ++k) {
+        const float* yk = yp + k * 49 * kC2;
+        for (int wr = 0; wr < 3; ++wr) {
+          for (int wc = 0; wc < 3; ++wc) {
+            float acc[kC2];
+            const float rings = (wr == 0 || wc == 0) ? 3.f : 0.f;
+            for (int c = 0; c < kC2; ++c) acc[c] = rings * ring_value[c];
+            for (int r = kFirst[wr]; r < kFirst[wr] + kCount[wr]; ++r) {
+              for (int q = kFirst[wc]; q < kFirst[wc] + kCount[wc]; ++q) {
+                const float* cell = yk + (r * 7 + q) * kC2;
+                for (int c = 0; c < kC2; ++c) acc[c] += cell[c];
+              }
+            }
+            float* o = pp + ((k * 3 + wr) * 3 + wc) * kC2;
+            for (int c = 0; c < kC2; ++c) o[c] = acc[c] / 9.f;
+          }
+        }
+      }
+    });
+    // conv1x1 32->64 on the 3x3 pooled cells, then MaxPool(3): the largest of the 9 per channel.
+    const torch::Tensor z =
+        conv2d_relu(pooled_hwc.permute({0, 3, 1, 2}), tex_conv7_)
+            .contiguous(torch::MemoryFormat::ChannelsLast);  // [n,3,3,64] in memory
+    const float* zp = z.data_ptr<float>();
+    float* rp = result.data_ptr<float>() + c0 * kOut;
+    at::parallel_for(0, n, 64, [&](int64_t begin, int64_t end) {
+      for (int64_t k = begin; k < end; ++k) {
+        float* o = rp + k * kOut;
+        const float* zk = zp + k * 9 * kOut;
+        std::copy(zk, zk + kOut, o);
+        for (int cell = 1; cell < 9; ++cell) {
+          for (int c = 0; c < kOut; ++c) o[c] = std::max(o[c], zk[cell * kOut + c]);
+        }
+      }
+    });
   }
   if (tm) tm->texture_patches = sampling;
   torch::Tensor z = result;
