@@ -207,6 +207,7 @@ struct Totals {
   int wrms_ok = 0, haus_ok = 0, both_ok = 0, color_ok = 0, target_ok = 0;
   int speed_plain_ok = 0, speed_sal_ok = 0;
   std::vector<double> mtris_plain, mtris_sal;
+  std::vector<double> mtris_plain_8k, mtris_sal_8k;         // the 8K rows (the speed goal)
   std::map<std::string, std::pair<double, double>> bounds;  // per mesh: model_bound free, capped
 };
 
@@ -262,6 +263,10 @@ void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t
   const double mt_plain = nf / plain.seconds / 1e6, mt_sal = nf / weighted.seconds / 1e6;
   totals->mtris_plain.push_back(mt_plain);
   totals->mtris_sal.push_back(mt_sal);
+  if (target == 8000) {
+    totals->mtris_plain_8k.push_back(mt_plain);
+    totals->mtris_sal_8k.push_back(mt_sal);
+  }
   totals->speed_plain_ok += mt_plain >= 1.0;
   totals->speed_sal_ok += mt_sal >= 1.0;
   totals->in_faces += static_cast<double>(nf);
@@ -299,8 +304,8 @@ int main(int argc, char** argv) {
   if (argc > 3) g_strength = std::atof(argv[3]);
   g_classical = argc > 4 && std::string(argv[4]) == "classical";
   std::printf(
-      "simplify_bench: median of %d runs, %u hardware threads (texsal simplify is "
-      "single-threaded), %lld quality samples per direction\n",
+      "simplify_bench: median of %d runs, %u hardware threads (texsal simplify uses them all: "
+      "SimplifyOptions::threads = 0), %lld quality samples per direction\n",
       runs, std::thread::hardware_concurrency(), static_cast<long long>(samples));
   std::printf("saliency: %s; texsal strength %.1f\n\n",
               g_classical ? "predict_classical (classical)"
@@ -350,8 +355,11 @@ int main(int argc, char** argv) {
   for (const auto& [mesh, b] : totals.bounds)
     std::printf("  %-22s %.3f / %.3f%s\n", mesh.c_str(), b.first, b.second,
                 b.second > 0.7 ? "  (0.7x with Hausdorff <= 1.3x out of reach in the model)" : "");
-  std::printf("median Mtri/s per row: texsal %.2f, texsal+saliency %.2f\n",
-              median(totals.mtris_plain), median(totals.mtris_sal));
+  std::printf(
+      "median Mtri/s per row: texsal %.2f, texsal+saliency %.2f; at 8K: texsal %.2f, "
+      "texsal+saliency %.2f\n",
+      median(totals.mtris_plain), median(totals.mtris_sal), median(totals.mtris_plain_8k),
+      median(totals.mtris_sal_8k));
   std::printf(
       "goals met, rows of %d: sal-RMS(sal)/sal-RMS(plain) <= 0.7: %d; Hausdorff(sal)/"
       "Hausdorff(plain) <= 1.3: %d; both: %d; colour(sal) <= meshopt: %d of %d; target within "

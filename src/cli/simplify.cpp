@@ -1,5 +1,5 @@
 // texsal simplify MESH --faces N | --ratio R [--saliency S.csv | --predict[=METHOD]] [--strength W]
-//                [--hausdorff-guard G] -o OUT
+//                [--hausdorff-guard G] [--threads T] -o OUT
 //                [--report R.json] [--provenance P.csv] [--saliency-out S_OUT.csv]
 // Saliency-guided quadric simplification that keeps UV seams and materials (simplify/simplify.h).
 // Everything is computed before anything is written, and each file is written atomically.
@@ -32,6 +32,7 @@ struct SimplifyArgs {
   double hausdorff_guard = kDefaultHausdorffGuard;
   double uv_weight = 1.0;
   bool unlock_boundary = false;
+  int threads = 0;
   std::string output;
   std::string report;
   std::string provenance;
@@ -107,6 +108,11 @@ void run_simplify(const SimplifyArgs& a) {
   opt.hausdorff_guard = a.hausdorff_guard;
   opt.uv_weight = a.uv_weight;
   opt.lock_boundary = !a.unlock_boundary;
+  if (a.threads < 0) {
+    throw InvalidInputError("--threads " + std::to_string(a.threads) +
+                            " must be >= 0 (0 = all cores)");
+  }
+  opt.threads = a.threads;
   const auto t0 = std::chrono::steady_clock::now();
   const SimplifyResult res = simplify(mesh, opt);
   const double seconds =
@@ -209,6 +215,9 @@ void add_simplify_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--unlock-boundary", a->unlock_boundary,
                 "Let open-boundary vertices slide along the boundary (default: kept fixed)");
+  cmd->add_option("--threads", a->threads,
+                  "Threads (0 = all cores); the result is the same for any count")
+      ->capture_default_str();
   cmd->add_option("-o,--output", a->output, "Output .obj (+ .mtl, images copied) or .glb")
       ->required();
   cmd->add_option("--report", a->report, "Quality report JSON (distances, colour error)");

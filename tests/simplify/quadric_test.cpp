@@ -51,6 +51,46 @@ TEST(QuadricTest, ThreeFacesOfACornerPlaceTheVertexAtTheCorner) {
   EXPECT_NEAR(sum.evaluate(x5(1.1, 2, 3, 0.25, 0.5)), 0.01, 1e-9);
 }
 
+TEST(QuadricTest, PackedMatrixIsTheSymmetricForm) {
+  // A sum of a tilted triangle and a plane constraint, evaluated against the full form
+  // x^T A x + 2 b.x + c built from at(); the minimiser zeroes the gradient A x + b.
+  AttributeQuadric q = AttributeQuadric::from_triangle(
+      x5(0, 0, 0, 0.1, 0.2), x5(1, 0, 0.5, 0.4, 0.2), x5(0, 1, 0.2, 0.1, 0.7), 1.5);
+  q.add_scaled(AttributeQuadric::from_triangle(x5(0, 0, 0, 0.1, 0.2), x5(0, 1, 0.2, 0.1, 0.7),
+                                               x5(-1, 0, 0.4, 0.0, 0.3), 1.0),
+               2.0);
+  q += AttributeQuadric::from_plane(Eigen::Vector3d(0, 0, 1), -0.1, 0.5);
+  EXPECT_EQ(q.at(1, 3), q.at(3, 1));
+  EXPECT_EQ(q.a[AttributeQuadric::index(2, 4)], q.at(4, 2));
+  const Vector5d x = x5(0.3, -0.2, 0.7, 0.5, 0.1);
+  double full = q.c;
+  for (int i = 0; i < 5; ++i) {
+    full += 2 * q.b[i] * x(i);
+    for (int j = 0; j < 5; ++j) full += x(i) * q.at(i, j) * x(j);
+  }
+  EXPECT_GT(full, 0.01);
+  EXPECT_NEAR(q.evaluate(x), full, 1e-12);
+  // The plane alone: 0.5 x (z - 0.1)^2 at z = 0.7.
+  EXPECT_NEAR(AttributeQuadric::from_plane(Eigen::Vector3d(0, 0, 1), -0.1, 0.5).evaluate(x),
+              0.5 * 0.36, 1e-12);
+  Vector5d m;
+  ASSERT_TRUE(q.minimize(&m));
+  for (int i = 0; i < 5; ++i) {
+    double g = q.b[i];
+    for (int j = 0; j < 5; ++j) g += q.at(i, j) * m(j);
+    EXPECT_NEAR(g, 0.0, 1e-9) << i;
+  }
+  EXPECT_LE(q.evaluate(m), q.evaluate(x));
+  // The minimiser of a sum, without forming it: the same numbers.
+  const AttributeQuadric p = AttributeQuadric::from_plane(Eigen::Vector3d(1, 0, 0), 0.2, 3.0);
+  AttributeQuadric sum = q;
+  sum += p;
+  Vector5d m1, m2;
+  ASSERT_TRUE(sum.minimize(&m1));
+  ASSERT_TRUE(AttributeQuadric::minimize_sum(q, p, &m2));
+  EXPECT_EQ(m1, m2);
+}
+
 TEST(QuadricTest, DegenerateTriangleGivesZeroQuadric) {
   const AttributeQuadric q =
       AttributeQuadric::from_triangle(x5(0, 0, 0, 0, 0), x5(1, 0, 0, 1, 0), x5(2, 0, 0, 2, 0), 1.0);

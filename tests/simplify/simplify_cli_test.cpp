@@ -66,6 +66,23 @@ TEST(SimplifyCli, WritesMeshReportProvenanceAndCarriedSaliency) {
   }
 }
 
+TEST(SimplifyCli, ThreadsFlagGivesTheSameMesh) {
+  const std::string dir = test::temp_dir("simplify-cli-threads");
+  for (const char* t : {"1", "2"}) {
+    const test::RunResult r = test::run_texsal("simplify '" + spot() + "' --faces 1500 --threads " +
+                                               t + " -o " + dir + "/t" + t + "/spot.obj");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  const std::string one = test::read_text(dir + "/t1/spot.obj");
+  EXPECT_EQ(one.size(), test::read_text(dir + "/t2/spot.obj").size());
+  EXPECT_TRUE(one == test::read_text(dir + "/t2/spot.obj"));  // byte for byte
+  EXPECT_EQ(load_mesh(dir + "/t1/spot.obj").num_faces(), 1500);
+  const test::RunResult bad =
+      test::run_texsal("simplify '" + spot() + "' --faces 1500 --threads -1 -o " + dir + "/b.obj");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("--threads -1 must be >= 0"), std::string::npos) << bad.err;
+}
+
 TEST(SimplifyCli, GlbOutputWithRatio) {
   const std::string dir = test::temp_dir("simplify-glb");
   const test::RunResult r =

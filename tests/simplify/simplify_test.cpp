@@ -255,6 +255,63 @@ TEST(SimplifyTest, CubeWithoutUvsStaysACubeAtItsMinimum) {
   EXPECT_TRUE(t.is_closed_manifold());
 }
 
+TEST(SimplifyTest, ValenceThreeVertexInsideATriangleGoes) {
+  // A triangle split at an inner point: its corners are locked (open boundary) and the inner
+  // vertex has valence 3, so its collapse turns its last face into the whole triangle (no face
+  // on those corners exists yet, so it is not a duplicate).
+  TexturedMesh m;
+  m.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0.3f, 0.3f, 0};
+  m.faces = {0, 1, 3, 1, 2, 3, 2, 0, 3};
+  m.source_path = "split_triangle";
+  SimplifyOptions opt;
+  opt.target_faces = 1;
+  const SimplifyResult r = simplify(m, opt);
+  ASSERT_EQ(r.mesh.num_faces(), 1) << r.message;
+  EXPECT_EQ(r.stop_reason, StopReason::kTargetReached);
+  EXPECT_NEAR(face_normal(r.mesh, 0).z(), 1.0, 1e-6);  // the whole triangle, facing +z
+}
+
+TEST(SimplifyTest, TetrahedronKeepsItsFourFaces) {
+  // Any collapse of a tetrahedron leaves two faces on the same three vertices: all rejected.
+  SimplifyOptions opt;
+  opt.target_faces = 2;
+  const SimplifyResult r = simplify(test::tetrahedron(), opt);
+  EXPECT_EQ(r.mesh.num_faces(), 4);
+  EXPECT_EQ(r.stop_reason, StopReason::kNoValidCollapse);
+  EXPECT_EQ(r.collapses, 0);
+}
+
+TEST(SimplifyTest, SameResultForAnyThreadCount) {
+  // Threads fill the queue and classify beside the quadrics; the collapses run in one order.
+  const TexturedMesh in = load_mesh(test::shared_mesh("keenan-crane/spot/spot_textured.obj"));
+  const auto box = bounding_box(in);
+  Eigen::Vector3d head = 0.5 * (box.first + box.second);
+  head.z() = box.second.z();
+  std::vector<float> sal(in.num_faces());
+  for (int32_t f = 0; f < in.num_faces(); ++f)
+    sal[f] = static_cast<float>(
+        std::exp(-(in.position(in.faces[3 * f]).cast<double>() - head).squaredNorm()));
+  for (bool weighted : {false, true}) {
+    SimplifyOptions opt;
+    opt.target_faces = 1500;
+    if (weighted) opt.saliency = sal;
+    opt.threads = 1;
+    const SimplifyResult one = simplify(in, opt);
+    ASSERT_EQ(one.mesh.num_faces(), 1500);
+    for (int threads : {2, 3, 8}) {
+      opt.threads = threads;
+      const SimplifyResult r = simplify(in, opt);
+      EXPECT_EQ(r.mesh.positions, one.mesh.positions) << threads;
+      EXPECT_EQ(r.mesh.faces, one.mesh.faces) << threads;
+      EXPECT_EQ(r.mesh.uvs, one.mesh.uvs) << threads;
+      EXPECT_EQ(r.mesh.face_uvs, one.mesh.face_uvs) << threads;
+      EXPECT_EQ(r.provenance, one.provenance) << threads;
+      EXPECT_EQ(r.saliency, one.saliency) << threads;
+      EXPECT_EQ(r.max_cost, one.max_cost) << threads;
+    }
+  }
+}
+
 std::vector<std::string> shared_meshes() {
   return {"keenan-crane/spot/spot_textured.obj",
           "keenan-crane/bob/bob_tri.obj",

@@ -3,10 +3,15 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <atomic>
+#include <cassert>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <numeric>
+#include <thread>
+#include <utility>
 
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/weld.h"
@@ -37,6 +42,35 @@ struct Wedge {
   int32_t material = kNone;
 };
 
+/// A vector of at most N elements in place (a collapse has at most two merged wedge pairs, two
+/// new UVs, three placements): no allocation and no indirection per evaluated collapse.
+template <typename T, int N>
+class SmallVec {
+ public:
+  T* begin() { return v_; }
+  T* end() { return v_ + n_; }
+  const T* begin() const { return v_; }
+  const T* end() const { return v_ + n_; }
+  size_t size() const { return static_cast<size_t>(n_); }
+  bool empty() const { return n_ == 0; }
+  void clear() { n_ = 0; }
+  void push_back(const T& x) {
+    assert(n_ < N);
+    v_[n_++] = x;
+  }
+  T& operator[](size_t i) { return v_[i]; }
+  const T& operator[](size_t i) const { return v_[i]; }
+  const T& front() const { return v_[0]; }
+  void pop_front() {
+    for (int i = 1; i < n_; ++i) v_[i - 1] = v_[i];
+    --n_;
+  }
+
+ private:
+  T v_[N];
+  int n_ = 0;
+};
+
 /// A collapse: vertex r is removed, s survives at `position`; each wedge of r merges into a wedge
 /// of s, and the listed wedges of s take new UVs.
 struct Collapse {
@@ -46,23 +80,96 @@ struct Collapse {
   bool optimal = false;  ///< placed at the quadric's optimum (alternatives not computed yet)
   double w_eff = 1.0;    ///< mean importance weight of the merged wedges' area (guard)
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  int32_t edge_faces[2] = {kNone, kNone};  ///< the faces on edge r-s (removed by the collapse)
+  int n_edge_faces = 0;
   /// (wedge of r, wedge of s it merges into)
-  std::vector<std::pair<int32_t, int32_t>> merge;
+  SmallVec<std::pair<int32_t, int32_t>, 2> merge;
   /// (wedge of s, its new uv)
-  std::vector<std::pair<int32_t, Eigen::Vector2d>> new_uv;
+  SmallVec<std::pair<int32_t, Eigen::Vector2d>, 2> new_uv;
   /// Other placements on the segment r-s (t, cost), tried in order if this one is invalid.
-  std::vector<std::pair<double, double>> alternatives;
+  SmallVec<std::pair<double, double>, 3> alternatives;
 };
 
 struct HeapEntry {
   double cost;  ///< queue key: the collapse cost, or a second tier above the guard (key())
   int32_t a, b;
+  /// The vertices' versions when queued: an entry whose versions changed is stale.
   uint32_t va, vb;
   bool operator<(const HeapEntry& o) const { return cost > o.cost; }  // min-heap
 };
 
+/// Sorts entries by cost, stably (LSD radix sort on the bits of the cost: costs are >= +0 and
+/// finite or +inf, and such doubles order as their bit patterns). O(n); `tmp` is scratch.
+void radix_sort_by_cost(std::vector<HeapEntry>* v, std::vector<HeapEntry>* tmp) {
+  constexpr int kBits = 11, kBuckets = 1 << kBits;
+  tmp->resize(v->size());
+  std::vector<size_t> count(kBuckets);
+  auto bits = [](double x) {
+    uint64_t u;
+    std::memcpy(&u, &x, sizeof u);
+    return u;
+  };
+  for (int shift = 0; shift < 64; shift += kBits) {
+    std::fill(count.begin(), count.end(), size_t{0});
+    for (const HeapEntry& e : *v) ++count[(bits(e.cost) >> shift) & (kBuckets - 1)];
+    if (std::find(count.begin(), count.end(), v->size()) != count.end()) continue;  // one bucket
+    size_t sum = 0;
+    for (size_t& c : count) sum += std::exchange(c, sum);
+    for (const HeapEntry& e : *v) (*tmp)[count[(bits(e.cost) >> shift) & (kBuckets - 1)]++] = e;
+    v->swap(*tmp);
+  }
+}
+
+/// An edge at a vertex (Simplifier::fan()).
+struct FanEdge {
+  int32_t u;     ///< the other end
+  int n;         ///< faces on the edge
+  int32_t f[2];  ///< the first two of them
+};
+
+/// Scratch buffers of one thread's evaluations.
+struct Scratch {
+  std::vector<int32_t> a, b, d;
+  std::vector<FanEdge> fan;
+  std::vector<int32_t> slot;  ///< per welded vertex: its index in `fan`
+  SmallVec<std::pair<int32_t, int32_t>, 2> merge;
+  std::vector<uint32_t> mark;  ///< per welded vertex: stamps for neighbour sets
+  uint32_t stamp = 0;
+  /// The first of n fresh stamps (n small).
+  uint32_t next_stamps(uint32_t n) {
+    if (stamp > UINT32_MAX - n) {
+      std::fill(mark.begin(), mark.end(), 0u);
+      stamp = 0;
+    }
+    const uint32_t first = stamp + 1;
+    stamp += n;
+    return first;
+  }
+  uint32_t next_stamp() { return next_stamps(1); }
+};
+
+/// Calls fn(begin, end, thread) on chunks of `grain` items of [0, n), handed out dynamically to
+/// `threads` threads (the caller is thread 0). Callers make the result independent of which
+/// thread ran which chunk. fn must not throw (it only evaluates; allocation failure aborts).
+template <typename Fn>
+void parallel_chunks(int64_t n, int threads, int64_t grain, Fn&& fn) {
+  if (threads <= 1 || n <= grain) {
+    if (n > 0) fn(int64_t{0}, n, 0);
+    return;
+  }
+  std::atomic<int64_t> next{0};
+  auto worker = [&](int t) {
+    for (int64_t b; (b = next.fetch_add(grain)) < n;) fn(b, std::min(n, b + grain), t);
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker, t);
+  worker(0);
+  for (auto& th : pool) th.join();
+}
+
 /// Stable insertion sort by cost (first): at most three placements, no temporary buffer.
-void sort_by_cost(std::vector<std::pair<double, double>>* v) {
+template <typename V>
+void sort_by_cost(V* v) {
   for (size_t i = 1; i < v->size(); ++i)
     for (size_t j = i; j > 0 && (*v)[j].first < (*v)[j - 1].first; --j)
       std::swap((*v)[j], (*v)[j - 1]);
@@ -79,7 +186,11 @@ class Simplifier {
   /// done (infinity: no guard).
   Simplifier(const TexturedMesh& mesh, const SimplifyOptions& options, SimplifyResult* result,
              double guard_cap = std::numeric_limits<double>::infinity())
-      : mesh_(mesh), opt_(options), result_(result), guard_cap_(guard_cap) {}
+      : mesh_(mesh), opt_(options), result_(result), guard_cap_(guard_cap) {
+    threads_ = options.threads > 0
+                   ? options.threads
+                   : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  }
 
   void run(int64_t target);
 
@@ -87,7 +198,8 @@ class Simplifier {
   void setup();
   void split_back_to_back();
   void classify();
-  void build_quadrics();
+  void build_quadrics();       // face quadrics, weights, normals: independent of classify()
+  void build_edge_quadrics();  // constraint quadrics on the special edges found by classify()
   Vector5d x5(const Eigen::Vector3d& p, const Eigen::Vector2d& uv) const {
     Vector5d x;
     x << p, opt_.uv_weight * uv;
@@ -100,28 +212,38 @@ class Simplifier {
     out->clear();
     if (vertex_faces_[b].size() < vertex_faces_[a].size()) std::swap(a, b);
     for (int32_t f : vertex_faces_[a]) {
-      if (!face_alive_[f]) continue;
       if (fv_[3 * f] == b || fv_[3 * f + 1] == b || fv_[3 * f + 2] == b) out->push_back(f);
     }
   }
-  uint32_t next_stamp() {
-    if (++stamp_ == 0) {
-      std::fill(mark_.begin(), mark_.end(), 0u);
-      stamp_ = 1;
-    }
-    return stamp_;
-  }
-  // The distinct neighbours of v, in the order of its face list. O(deg v).
-  void neighbors(int32_t v, std::vector<int32_t>* out) {
+  // The edges at v: its distinct neighbours u, in the order of neighbors(), each with the
+  // faces of edge v-u (n counts them all; f holds the first two). O(deg v), no search per edge.
+  void fan(int32_t v, std::vector<FanEdge>* out, Scratch& sc) const {
     out->clear();
-    const uint32_t st = next_stamp();
-    mark_[v] = st;
-    for (int32_t f : vertex_faces_[v]) {
-      if (!face_alive_[f]) continue;
+    const uint32_t st = sc.next_stamp();
+    for (int32_t f : vertex_faces_[v])
       for (int c = 0; c < 3; ++c) {
         const int32_t u = fv_[3 * f + c];
-        if (mark_[u] != st) {
-          mark_[u] = st;
+        if (u == v) continue;
+        if (sc.mark[u] != st) {
+          sc.mark[u] = st;
+          sc.slot[u] = static_cast<int32_t>(out->size());
+          out->push_back({u, 0, {kNone, kNone}});
+        }
+        FanEdge& e = (*out)[sc.slot[u]];
+        if (e.n < 2) e.f[e.n] = f;
+        ++e.n;
+      }
+  }
+  // The distinct neighbours of v, in the order of its face list. O(deg v).
+  void neighbors(int32_t v, std::vector<int32_t>* out, Scratch& sc) const {
+    out->clear();
+    const uint32_t st = sc.next_stamp();
+    sc.mark[v] = st;
+    for (int32_t f : vertex_faces_[v]) {
+      for (int c = 0; c < 3; ++c) {
+        const int32_t u = fv_[3 * f + c];
+        if (sc.mark[u] != st) {
+          sc.mark[u] = st;
           out->push_back(u);
         }
       }
@@ -138,18 +260,39 @@ class Simplifier {
     heap_.push_back({cost, a, b, version_[a], version_[b]});
     std::push_heap(heap_.begin(), heap_.end());
   }
+  /// Whether a face of v has corners a and b.
+  bool has_face(int32_t v, int32_t a, int32_t b) const {
+    for (int32_t f : vertex_faces_[v]) {
+      const int32_t* c = &fv_[3 * f];
+      if ((c[0] == a || c[1] == a || c[2] == a) && (c[0] == b || c[1] == b || c[2] == b))
+        return true;
+    }
+    return false;
+  }
   void wedges_of(int32_t v, std::vector<int32_t>* out) const {
     out->clear();
-    for (int32_t f : vertex_faces_[v])
-      if (face_alive_[f]) out->push_back(fw_[3 * f + corner_of(f, v)]);
+    for (int32_t f : vertex_faces_[v]) out->push_back(fw_[3 * f + corner_of(f, v)]);
     std::sort(out->begin(), out->end());
     out->erase(std::unique(out->begin(), out->end()), out->end());
   }
-  bool evaluate(int32_t a, int32_t b, Collapse* c);
-  bool segment_collapse(int32_t r, int32_t s, const std::vector<double>& ts, Collapse* c);
-  double segment_cost(int32_t r, int32_t s, double t, bool endpoint) const;
+  bool evaluate(int32_t a, int32_t b, Collapse* c, Scratch& sc) const;
+  /// evaluate() with the faces of edge a-b given (all n_faces of them, or the first two).
+  bool evaluate_edge(int32_t a, int32_t b, const int32_t* faces, int n_faces, Collapse* c,
+                     Scratch& sc) const;
+  bool segment_collapse(int32_t r, int32_t s, const std::vector<double>& ts, Collapse* c,
+                        Scratch& sc) const;
+  double segment_cost(int32_t r, int32_t s, double t, bool endpoint, const Scratch& sc) const;
   void place_on_segment(double t, double cost, Collapse* c) const;
-  void segment_alternatives(Collapse* c);
+  void segment_alternatives(Collapse* c, Scratch& sc) const;
+  void fill_queue();
+  /// The UV wedge w of r or s has after collapse c.
+  const Eigen::Vector2d& new_uv_of(const Collapse& c, int32_t w) const {
+    for (const auto& m : c.merge)
+      if (m.first == w) w = m.second;
+    for (const auto& n : c.new_uv)
+      if (n.first == w) return n.second;
+    return wedges_[w].uv;
+  }
   bool valid(const Collapse& c);
   void apply(const Collapse& c);
   void explain_stop(std::vector<int32_t>* nb);
@@ -166,7 +309,7 @@ class Simplifier {
   std::vector<int32_t> rep_;        // welded vertex -> first original vertex
   std::vector<int32_t> fv_, fw_;    // #F x 3 welded vertex / wedge per corner
   std::vector<uint8_t> face_alive_;
-  std::vector<std::vector<int32_t>> vertex_faces_;
+  std::vector<std::vector<int32_t>> vertex_faces_;  // live faces only (apply() keeps them so)
   std::vector<Wedge> wedges_;
   std::vector<AttributeQuadric> wq_;
   std::vector<double> wedge_area_, wedge_weighted_area_;  // per wedge: sum of area, of area x w
@@ -177,16 +320,36 @@ class Simplifier {
   std::vector<Eigen::Vector3d> normal0_;  // unit normal of each input face (zero if degenerate)
   std::vector<std::pair<int32_t, int>> special_half_edges_;  // (face, corner k): edge k, k+1
   std::vector<double> weight_;                               // importance per welded vertex
-  std::vector<uint32_t> mark_;                               // stamps for the link condition
-  uint32_t stamp_ = 0;
   std::vector<double> sal_num_, sal_den_;  // carried saliency mass per face (area x s, area)
   int64_t face_count_ = 0;
-  // Priority queue (min-heap on cost) with lazy deletion: an entry whose vertex versions changed
-  // is skipped.
+  // Priority queue with lazy deletion (an entry whose vertex versions changed is skipped): the
+  // pass's initial entries sorted once (radix sort, stable: ties in vertex order), read from
+  // sorted_next_ on, and a min-heap of the entries pushed since; the cheaper front comes first
+  // (the sorted one on a tie). Nearly every entry is popped before the target is reached, and
+  // a linear sort costs less than as many heap pops.
+  std::vector<HeapEntry> sorted_;
+  size_t sorted_next_ = 0;
   std::vector<HeapEntry> heap_;
-  // scratch
-  std::vector<int32_t> tmp_a_, tmp_b_, tmp_c_, tmp_d_;
-  std::vector<std::pair<int32_t, int32_t>> cur_merge_;
+  bool queue_empty() const { return sorted_next_ == sorted_.size() && heap_.empty(); }
+  /// The cost of the next entry; queue not empty.
+  double queue_top_cost() const {
+    if (sorted_next_ == sorted_.size()) return heap_.front().cost;
+    if (heap_.empty()) return sorted_[sorted_next_].cost;
+    return std::min(sorted_[sorted_next_].cost, heap_.front().cost);
+  }
+  HeapEntry queue_pop() {
+    if (sorted_next_ < sorted_.size() &&
+        (heap_.empty() || !(heap_.front().cost < sorted_[sorted_next_].cost)))
+      return sorted_[sorted_next_++];
+    std::pop_heap(heap_.begin(), heap_.end());
+    const HeapEntry e = heap_.back();
+    heap_.pop_back();
+    return e;
+  }
+  int threads_ = 1;
+  // Scratch per thread (the queue is filled on several threads); [0] is the main thread's.
+  std::vector<Scratch> scratch_;
+  std::vector<int32_t> tmp_a_, tmp_b_;  // main-thread scratch of apply()
 };
 
 void Simplifier::setup() {
@@ -265,7 +428,11 @@ void Simplifier::setup() {
     }
   }
   version_.assign(p_.size(), 0);
-  mark_.assign(p_.size(), 0u);
+  scratch_.resize(threads_);
+  for (Scratch& sc : scratch_) {
+    sc.mark.assign(p_.size(), 0u);
+    sc.slot.assign(p_.size(), 0);
+  }
 }
 
 // Back-to-back duplicates (a face and its reverse on the same three welded vertices, same
@@ -276,10 +443,11 @@ void Simplifier::setup() {
 // so the layers stay joined there). Faces duplicated more than once are left as they are.
 void Simplifier::split_back_to_back() {
   const int32_t nf = mesh_.num_faces();
-  auto same_corners = [&](int32_t f, int32_t g) {  // the corners of a face are distinct
+  // g is a face of f's first corner: do they share the other two? (Corners are distinct.)
+  auto same_corners = [&](int32_t f, int32_t g) {
     const int32_t* a = &fv_[3 * f];
     const int32_t* b = &fv_[3 * g];
-    for (int k = 0; k < 3; ++k)
+    for (int k = 1; k < 3; ++k)
       if (a[k] != b[0] && a[k] != b[1] && a[k] != b[2]) return false;
     return true;
   };
@@ -331,11 +499,21 @@ void Simplifier::classify() {
     special_half_edges_.push_back({f, (ka + 1) % 3 == kb ? ka : kb});
   };
   std::vector<uint8_t> nonmanifold(nw, 0);
-  // Per vertex v, the (other corner, face slot) pairs of its faces, sorted: a run of one other
-  // corner u is the face set of edge (v, u). Each edge is classified at its lower vertex, so when
+  // Per vertex v, its edges (v, u) from one pass over its faces (stamps, no sort), each with the
+  // local indices of its first two faces. Each edge is classified at its lower vertex, so when
   // v's kind is decided every edge of v has been seen. A vertex whose faces form more than one fan
   // (two cones touching at a point) is non-manifold too: union the faces that share an edge.
-  std::vector<std::pair<int32_t, int32_t>> others;
+  struct Group {
+    int32_t u;
+    int n;
+    int32_t i0, i1;
+  };
+  std::vector<Group> groups;
+  std::vector<int32_t> slot(nw, 0);
+  std::vector<uint32_t> seen(nw, 0u);
+  // The special half-edges found at v, pushed in the order of their other end (so the
+  // constraint quadrics are summed in a fixed order: vertex, then other end).
+  std::vector<std::pair<int32_t, int32_t>> specials;  // (other end, face)
   std::vector<int32_t> parent;
   auto find = [&](int32_t x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
@@ -349,43 +527,52 @@ void Simplifier::classify() {
       kind_[v] = Kind::kLocked;
       continue;
     }
-    others.clear();
+    groups.clear();
+    const uint32_t st = static_cast<uint32_t>(v) + 1;
     for (int32_t i = 0; i < static_cast<int32_t>(faces.size()); ++i)
-      for (int c = 0; c < 3; ++c)
-        if (fv_[3 * faces[i] + c] != v) others.push_back({fv_[3 * faces[i] + c], i});
-    std::sort(others.begin(), others.end());
-    for (size_t i = 0; i < others.size();) {
-      size_t j = i + 1;
-      while (j < others.size() && others[j].first == others[i].first) ++j;
-      const int32_t a = v, b = others[i].first;
-      if (b > a) {
-        const size_t n = j - i;
-        const int32_t f = faces[others[i].second];
-        if (n == 1) {
-          ++n_boundary[a];
-          ++n_boundary[b];
-          mark_special(f, a, b);
-        } else if (n >= 3) {
-          nonmanifold[a] = nonmanifold[b] = 1;
-          ++result_->nonmanifold_edges;
-        } else {
-          const int32_t g = faces[others[i + 1].second];
-          if (fw_[3 * f + corner_of(f, a)] != fw_[3 * g + corner_of(g, a)] ||
-              fw_[3 * f + corner_of(f, b)] != fw_[3 * g + corner_of(g, b)]) {
-            ++n_seam[a];
-            ++n_seam[b];
-            mark_special(f, a, b);
-            mark_special(g, a, b);
-          }
+      for (int c = 0; c < 3; ++c) {
+        const int32_t u = fv_[3 * faces[i] + c];
+        if (u == v) continue;
+        if (seen[u] != st) {
+          seen[u] = st;
+          slot[u] = static_cast<int32_t>(groups.size());
+          groups.push_back({u, 0, i, kNone});
         }
+        Group& g = groups[slot[u]];
+        if (g.n == 1) g.i1 = i;
+        ++g.n;
       }
-      i = j;
-    }
     parent.resize(faces.size());
     std::iota(parent.begin(), parent.end(), 0);
-    for (size_t i = 1; i < others.size(); ++i)
-      if (others[i].first == others[i - 1].first)
-        parent[find(others[i].second)] = find(others[i - 1].second);
+    specials.clear();
+    for (const Group& e : groups) {
+      if (e.n == 2) parent[find(e.i1)] = find(e.i0);  // (3+ faces: locked as non-manifold)
+      const int32_t a = v, b = e.u;
+      if (b < a) continue;
+      const int32_t f = faces[e.i0];
+      if (e.n == 1) {
+        ++n_boundary[a];
+        ++n_boundary[b];
+        specials.push_back({b, f});
+      } else if (e.n >= 3) {
+        nonmanifold[a] = nonmanifold[b] = 1;
+        ++result_->nonmanifold_edges;
+      } else {
+        const int32_t g = faces[e.i1];
+        if (fw_[3 * f + corner_of(f, a)] != fw_[3 * g + corner_of(g, a)] ||
+            fw_[3 * f + corner_of(f, b)] != fw_[3 * g + corner_of(g, b)]) {
+          ++n_seam[a];
+          ++n_seam[b];
+          specials.push_back({b, f});
+          specials.push_back({b, g});
+        }
+      }
+    }
+    // Stable insertion sort by the other end (few: most vertices have none).
+    for (size_t x = 1; x < specials.size(); ++x)
+      for (size_t y = x; y > 0 && specials[y].first < specials[y - 1].first; --y)
+        std::swap(specials[y], specials[y - 1]);
+    for (const auto& [b, f] : specials) mark_special(f, v, b);
     int fans = 0;
     for (int32_t i = 0; i < static_cast<int32_t>(faces.size()); ++i) fans += find(i) == i;
     const int special = n_boundary[v] + n_seam[v];
@@ -460,6 +647,9 @@ void Simplifier::build_quadrics() {
       wedge_weighted_area_[w] += area[f] * weight_[fv_[3 * f + c]];
     }
   }
+}
+
+void Simplifier::build_edge_quadrics() {
   // Seams, material boundaries and open boundaries: a plane through the edge, perpendicular to
   // its face (Garland & Heckbert 1997 boundary constraint), weighted by kSpecialEdgeWeight x the
   // squared edge length, so sliding along such a curve keeps its shape (corners stay).
@@ -481,18 +671,19 @@ void Simplifier::build_quadrics() {
 
 // Collapse r into s with s moving to lerp(p_r, p_s, t) for the best t of `ts`, each merged
 // wedge pair taking the lerp of its UVs.
-double Simplifier::segment_cost(int32_t r, int32_t s, double t, bool endpoint) const {
+double Simplifier::segment_cost(int32_t r, int32_t s, double t, bool endpoint,
+                                const Scratch& sc) const {
   const Eigen::Vector3d p = (1 - t) * p_[r] + t * p_[s];
   double cost = 0.0;
-  for (const auto& [wr, ws] : cur_merge_) {
+  for (const auto& [wr, ws] : sc.merge) {
     const Vector5d x = x5(p, (1 - t) * wedges_[wr].uv + t * wedges_[ws].uv);
     cost += wq_[wr].evaluate(x);
     if (!endpoint) cost += wq_[ws].evaluate(x);
   }
   if (!endpoint) {
-    for (int32_t ws : tmp_d_) {
+    for (int32_t ws : sc.d) {
       bool merged = false;
-      for (const auto& m : cur_merge_) merged |= m.second == ws;
+      for (const auto& m : sc.merge) merged |= m.second == ws;
       if (!merged) cost += wq_[ws].evaluate(x5(p, wedges_[ws].uv));
     }
   }
@@ -514,39 +705,49 @@ void Simplifier::place_on_segment(double t, double cost, Collapse* c) const {
 
 // Collapse r into s with s moving to lerp(p_r, p_s, t) for the best t of `ts`, each merged
 // wedge pair taking the lerp of its UVs; the other ts are kept as alternatives.
-bool Simplifier::segment_collapse(int32_t r, int32_t s, const std::vector<double>& ts,
-                                  Collapse* c) {
+bool Simplifier::segment_collapse(int32_t r, int32_t s, const std::vector<double>& ts, Collapse* c,
+                                  Scratch& sc) const {
   // t = 1 alone (s stays): the cost is what r adds at s's place. Otherwise s moves too and the
   // cost is the total error of the merged vertex, its unmerged wedges included.
   const bool endpoint = ts.size() == 1 && ts[0] == 1.0;
-  if (!endpoint) wedges_of(s, &tmp_d_);
-  cur_merge_ = c->merge;
+  if (!endpoint) wedges_of(s, &sc.d);
+  sc.merge = c->merge;
   c->alternatives.clear();
-  for (double t : ts) c->alternatives.push_back({segment_cost(r, s, t, endpoint), t});
+  for (double t : ts) c->alternatives.push_back({segment_cost(r, s, t, endpoint, sc), t});
   sort_by_cost(&c->alternatives);
   const auto best = c->alternatives.front();
-  c->alternatives.erase(c->alternatives.begin());
+  c->alternatives.pop_front();
   place_on_segment(best.second, best.first, c);
   return std::isfinite(best.first);
 }
 
-void Simplifier::segment_alternatives(Collapse* c) {
-  cur_merge_ = c->merge;
-  wedges_of(c->s, &tmp_d_);
+void Simplifier::segment_alternatives(Collapse* c, Scratch& sc) const {
+  sc.merge = c->merge;
+  wedges_of(c->s, &sc.d);
   c->alternatives.clear();
   for (double t : {0.0, 0.5, 1.0})
-    c->alternatives.push_back({segment_cost(c->r, c->s, t, false), t});
+    c->alternatives.push_back({segment_cost(c->r, c->s, t, false, sc), t});
   sort_by_cost(&c->alternatives);
   c->optimal = false;
 }
 
-bool Simplifier::evaluate(int32_t a, int32_t b, Collapse* c) {
+bool Simplifier::evaluate(int32_t a, int32_t b, Collapse* c, Scratch& sc) const {
   c->optimal = false;
-  faces_with(a, b, &tmp_a_);
-  if (tmp_a_.empty() || tmp_a_.size() > 2) return false;
-  bool special = tmp_a_.size() == 1;
+  if (kind_[a] == Kind::kLocked && kind_[b] == Kind::kLocked) return false;  // neither may move
+  faces_with(a, b, &sc.a);
+  return evaluate_edge(a, b, sc.a.data(), static_cast<int>(sc.a.size()), c, sc);
+}
+
+bool Simplifier::evaluate_edge(int32_t a, int32_t b, const int32_t* faces, int n_faces, Collapse* c,
+                               Scratch& sc) const {
+  c->optimal = false;
+  if (kind_[a] == Kind::kLocked && kind_[b] == Kind::kLocked) return false;  // neither may move
+  if (n_faces < 1 || n_faces > 2) return false;
+  c->n_edge_faces = n_faces;
+  for (int i = 0; i < n_faces; ++i) c->edge_faces[i] = faces[i];
+  bool special = n_faces == 1;
   if (!special) {
-    const int32_t f = tmp_a_[0], g = tmp_a_[1];
+    const int32_t f = faces[0], g = faces[1];
     special = fw_[3 * f + corner_of(f, a)] != fw_[3 * g + corner_of(g, a)] ||
               fw_[3 * f + corner_of(f, b)] != fw_[3 * g + corner_of(g, b)];
   }
@@ -580,7 +781,8 @@ bool Simplifier::evaluate(int32_t a, int32_t b, Collapse* c) {
   c->s = s;
   // Wedge map r -> s from the faces on the edge; it must be a function covering r's wedges.
   c->merge.clear();
-  for (int32_t f : tmp_a_) {
+  for (int i = 0; i < n_faces; ++i) {
+    const int32_t f = faces[i];
     const int32_t wr = fw_[3 * f + corner_of(f, r)], ws = fw_[3 * f + corner_of(f, s)];
     bool found = false;
     for (const auto& m : c->merge) {
@@ -592,8 +794,8 @@ bool Simplifier::evaluate(int32_t a, int32_t b, Collapse* c) {
     if (!found) c->merge.push_back({wr, ws});
   }
   if (kind_[r] != Kind::kManifold) {  // a manifold vertex has one wedge, on every face
-    wedges_of(r, &tmp_b_);
-    for (int32_t w : tmp_b_) {
+    wedges_of(r, &sc.b);
+    for (int32_t w : sc.b) {
       bool found = false;
       for (const auto& m : c->merge) found |= m.first == w;
       if (!found) return false;
@@ -610,19 +812,22 @@ bool Simplifier::evaluate(int32_t a, int32_t b, Collapse* c) {
   if (mode == kOptimal) {
     if (c->merge.size() != 1) return false;
     const int32_t wr = c->merge[0].first, ws = c->merge[0].second;
-    AttributeQuadric q = wq_[wr];
-    q += wq_[ws];
+    const AttributeQuadric &qr = wq_[wr], &qs = wq_[ws];
     Vector5d x;
     const Eigen::Vector3d mid = 0.5 * (p_[r] + p_[s]);
     const double len = (p_[r] - p_[s]).norm();
     const Eigen::Vector2d uv_mid = 0.5 * (wedges_[wr].uv + wedges_[ws].uv);
     const double uv_len = (wedges_[wr].uv - wedges_[ws].uv).norm();
-    if (q.minimize(&x) && (x.head<3>() - mid).norm() <= len &&
+    if (AttributeQuadric::minimize_sum(qr, qs, &x) && (x.head<3>() - mid).norm() <= len &&
         (x.tail<2>() / opt_.uv_weight - uv_mid).norm() <= uv_len + 1e-9) {
       c->position = x.head<3>();
       c->moves_s = true;
-      c->cost = q.evaluate(x);
-      c->new_uv.assign(1, {ws, x.tail<2>() / opt_.uv_weight});
+      // At the minimiser A x = -b, so Q(x) = b.x + c (clamped at 0, as evaluate()).
+      double cost = qr.c + qs.c;
+      for (int i = 0; i < 5; ++i) cost += (qr.b[i] + qs.b[i]) * x(i);
+      c->cost = cost > 0.0 ? cost : 0.0;
+      c->new_uv.clear();
+      c->new_uv.push_back({ws, x.tail<2>() / opt_.uv_weight});
       // The segment placements are the fallback if the optimum is invalid: computed only then
       // (segment_alternatives(), from run()).
       c->alternatives.clear();
@@ -630,95 +835,73 @@ bool Simplifier::evaluate(int32_t a, int32_t b, Collapse* c) {
       return true;
     }
     static const std::vector<double> kCandidates = {0.0, 0.5, 1.0};
-    return segment_collapse(r, s, kCandidates, c);
+    return segment_collapse(r, s, kCandidates, c, sc);
   }
   static const std::vector<double> kSegmentTs = {0.0, 0.5, 1.0};
   static const std::vector<double> kEndpointT = {1.0};
-  return segment_collapse(r, s, mode == kSegment ? kSegmentTs : kEndpointT, c);
+  return segment_collapse(r, s, mode == kSegment ? kSegmentTs : kEndpointT, c, sc);
 }
 
 bool Simplifier::valid(const Collapse& c) {
   const int32_t r = c.r, s = c.s;
-  faces_with(r, s, &tmp_a_);
-  // Link condition: the common neighbours of r and s are exactly the apexes of the edge's faces.
-  // O(deg r + deg s) with stamps.
-  tmp_c_.clear();
-  for (int32_t f : tmp_a_)
-    for (int k = 0; k < 3; ++k)
-      if (fv_[3 * f + k] != r && fv_[3 * f + k] != s) tmp_c_.push_back(fv_[3 * f + k]);
-  std::sort(tmp_c_.begin(), tmp_c_.end());
-  const uint32_t st = next_stamp();
-  for (int32_t f : vertex_faces_[r]) {
-    if (!face_alive_[f]) continue;
-    for (int k = 0; k < 3; ++k) mark_[fv_[3 * f + k]] = st;
-  }
-  tmp_b_.clear();
-  for (int32_t f : vertex_faces_[s]) {
-    if (!face_alive_[f]) continue;
+  // The apexes of the edge's faces (evaluate() allows one or two faces).
+  int32_t apex[2] = {kNone, kNone};
+  int n_apex = 0;
+  for (int i = 0; i < c.n_edge_faces; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t x = fv_[3 * c.edge_faces[i] + k];
+      if (x != r && x != s) apex[n_apex++] = x;
+    }
+  if (n_apex == 2 && apex[0] == apex[1]) return false;  // two faces on the same three vertices
+  // Link condition: the common neighbours of r and s are exactly the apexes. O(deg r + deg s)
+  // with stamps: `near_r` marks r's neighbours, `common` the common ones counted once.
+  Scratch& sc = scratch_[0];
+  const uint32_t near_r = sc.next_stamps(2), common = near_r + 1;
+  for (int32_t f : vertex_faces_[r])
+    for (int k = 0; k < 3; ++k) sc.mark[fv_[3 * f + k]] = near_r;
+  int n_common = 0;
+  for (int32_t f : vertex_faces_[s])
     for (int k = 0; k < 3; ++k) {
       const int32_t x = fv_[3 * f + k];
-      if (x != r && x != s && mark_[x] == st) tmp_b_.push_back(x);
+      if (x == r || x == s || sc.mark[x] != near_r) continue;
+      if (x != apex[0] && x != apex[1]) return false;
+      sc.mark[x] = common;
+      ++n_common;
     }
-  }
-  std::sort(tmp_b_.begin(), tmp_b_.end());
-  tmp_b_.erase(std::unique(tmp_b_.begin(), tmp_b_.end()), tmp_b_.end());
-  if (tmp_b_ != tmp_c_) return false;
-  // A face of r whose other two corners are both apexes would become a duplicate face.
-  for (int32_t f : vertex_faces_[r]) {
-    if (!face_alive_[f]) continue;
-    int apexes = 0;
-    bool on_edge = false;
-    for (int k = 0; k < 3; ++k) {
-      const int32_t v = fv_[3 * f + k];
-      on_edge |= v == s;
-      apexes += v != r && std::binary_search(tmp_c_.begin(), tmp_c_.end(), v);
-    }
-    if (!on_edge && apexes == 2) return false;
-  }
-  auto new_uv_of = [&](int32_t w, Eigen::Vector2d* uv) {
-    for (const auto& m : c.merge)
-      if (m.first == w) w = m.second;
-    for (const auto& n : c.new_uv)
-      if (n.first == w) {
-        *uv = n.second;
-        return;
-      }
-    *uv = wedges_[w].uv;
-  };
-  for (int32_t v : {r, s}) {
-    if (v == s && !c.moves_s) break;  // the faces of s alone do not change
+  if (n_common != n_apex) return false;
+  // The faces that stay (those of r, and of s if it moves; the edge's faces go): no face of r
+  // may become a duplicate (its other corners both apexes, and s already has a face on them, as
+  // in a tetrahedron; r of valence 3 inside the triangle s u1 u2 may go), and no normal may turn
+  // too far, leave its input face's half-space or vanish, and no UV triangle may flip.
+  for (int side = 0; side < 2; ++side) {
+    if (side == 1 && !c.moves_s) break;  // the faces of s alone do not change
+    const int32_t v = side == 0 ? r : s, other = side == 0 ? s : r;
+    const Eigen::Vector3d& pv = p_[v];
     for (int32_t f : vertex_faces_[v]) {
-      if (!face_alive_[f]) continue;
-      bool has_r = false, has_s = false;
-      for (int k = 0; k < 3; ++k) {
-        has_r |= fv_[3 * f + k] == r;
-        has_s |= fv_[3 * f + k] == s;
-      }
-      if (has_r && has_s) continue;  // removed by the collapse
-      Eigen::Vector3d p0[3], p1[3];
-      Eigen::Vector2d t0[3], t1[3];
-      bool uv_ok = true;
-      for (int k = 0; k < 3; ++k) {
-        const int32_t u = fv_[3 * f + k], w = fw_[3 * f + k];
-        p0[k] = p_[u];
-        p1[k] = (u == r || u == s) ? c.position : p_[u];
-        t0[k] = wedges_[w].uv;
-        uv_ok &= wedges_[w].has_uv;
-        if (u == r || u == s) {
-          new_uv_of(w, &t1[k]);
-        } else {
-          t1[k] = t0[k];
-        }
-      }
-      const Eigen::Vector3d n0 = (p0[1] - p0[0]).cross(p0[2] - p0[0]);
-      const Eigen::Vector3d n1 = (p1[1] - p1[0]).cross(p1[2] - p1[0]);
-      const double l0 = n0.norm(), l1 = n1.norm();
-      if (!(l1 > 1e-12)) return false;
-      if (l0 > 0 && n0.dot(n1) < opt_.min_normal_cos * l0 * l1) return false;
+      const int32_t* fv = &fv_[3 * f];
+      const int k = fv[0] == v ? 0 : fv[1] == v ? 1 : 2;
+      const int k1 = k == 2 ? 0 : k + 1, k2 = k == 0 ? 2 : k - 1;
+      const int32_t u1 = fv[k1], u2 = fv[k2];
+      if (u1 == other || u2 == other) continue;  // removed by the collapse
+      if (side == 0 && n_apex == 2 &&
+          ((u1 == apex[0] && u2 == apex[1]) || (u1 == apex[1] && u2 == apex[0])) &&
+          has_face(s, u1, u2))
+        return false;
+      const Eigen::Vector3d& a = p_[u1];
+      const Eigen::Vector3d& b = p_[u2];
+      const Eigen::Vector3d n0 = (a - pv).cross(b - pv);
+      const Eigen::Vector3d n1 = (a - c.position).cross(b - c.position);
+      const double l1sq = n1.squaredNorm();
+      if (!(l1sq > 1e-24)) return false;  // |n1| > 1e-12
+      const double l0sq = n0.squaredNorm();
+      if (l0sq > 0 && n0.dot(n1) < opt_.min_normal_cos * std::sqrt(l0sq * l1sq)) return false;
       // Small turns must not add up to a flip either: stay within 90 degrees of the input face.
       if (!(n1.dot(normal0_[f]) > 0.0)) return false;
-      if (uv_ok) {
-        const double a0 = cross_z(t0[0], t0[1], t0[2]), a1 = cross_z(t1[0], t1[1], t1[2]);
+      const int32_t w = fw_[3 * f + k];
+      const Wedge &w1 = wedges_[fw_[3 * f + k1]], &w2 = wedges_[fw_[3 * f + k2]];
+      if (wedges_[w].has_uv && w1.has_uv && w2.has_uv) {
+        const Eigen::Vector2d& t = new_uv_of(c, w);
+        const double a0 = cross_z(wedges_[w].uv, w1.uv, w2.uv), a1 = cross_z(t, w1.uv, w2.uv);
         if (std::abs(a0) > 1e-14 && !(a0 * a1 > 0)) return false;
       }
     }
@@ -728,7 +911,7 @@ bool Simplifier::valid(const Collapse& c) {
 
 void Simplifier::apply(const Collapse& c) {
   const int32_t r = c.r, s = c.s;
-  faces_with(r, s, &tmp_a_);
+  tmp_a_.assign(c.edge_faces, c.edge_faces + c.n_edge_faces);
   for (int32_t f : tmp_a_) {
     face_alive_[f] = 0;
     --face_count_;
@@ -794,39 +977,67 @@ void Simplifier::apply(const Collapse& c) {
   ++result_->collapses;
 }
 
+// Every edge's collapse, evaluated on threads_ threads (fixed vertex chunks), sorted into the
+// queue at once.
+void Simplifier::fill_queue() {
+  const int32_t nw = static_cast<int32_t>(p_.size());
+  constexpr int32_t kGrain = 512;
+  std::vector<std::vector<HeapEntry>> parts((nw + kGrain - 1) / kGrain);
+  parallel_chunks(nw, threads_, kGrain, [&](int64_t begin, int64_t end, int t) {
+    Scratch& sc = scratch_[t];
+    Collapse c;
+    std::vector<FanEdge> edges;
+    auto& out = parts[begin / kGrain];
+    for (int32_t v = static_cast<int32_t>(begin); v < end; ++v) {
+      if (vertex_faces_[v].empty()) continue;
+      fan(v, &edges, sc);
+      for (const FanEdge& e : edges)
+        if (e.u > v && evaluate_edge(v, e.u, e.f, e.n, &c, sc))
+          out.push_back({key(c.cost, c), v, e.u, version_[v], version_[e.u]});
+    }
+  });
+  // Chunks in vertex order, and a stable sort: the same queue (ties included) for any number of
+  // threads.
+  sorted_.clear();
+  sorted_next_ = 0;
+  size_t n = 0;
+  for (const auto& part : parts) n += part.size();
+  sorted_.reserve(n);
+  for (const auto& part : parts) sorted_.insert(sorted_.end(), part.begin(), part.end());
+  radix_sort_by_cost(&sorted_, &heap_);
+  heap_.clear();
+}
+
 constexpr int kMaxPasses = 16;  // queue rebuilds; later passes rarely find more than a few
 void Simplifier::run(int64_t target) {
   setup();
-  classify();
-  build_quadrics();
-  const int32_t nw = static_cast<int32_t>(p_.size());
+  if (threads_ > 1) {
+    std::thread other([this] { classify(); });
+    build_quadrics();
+    other.join();
+  } else {
+    classify();
+    build_quadrics();
+  }
+  build_edge_quadrics();
   Collapse c;
   std::vector<int32_t> nb;
+  Scratch& sc = scratch_[0];
   for (int pass = 0; face_count_ > target && pass < kMaxPasses; ++pass) {
-    heap_.clear();
-    for (int32_t v = 0; v < nw; ++v) {
-      if (vertex_faces_[v].empty()) continue;
-      neighbors(v, &nb);
-      for (int32_t u : nb) {
-        if (u < v) continue;
-        if (evaluate(v, u, &c)) heap_push(key(c.cost, c), v, u);
-      }
-    }
+    fill_queue();
     int64_t done = 0;
-    while (!heap_.empty() && face_count_ > target) {
-      std::pop_heap(heap_.begin(), heap_.end());
-      const HeapEntry e = heap_.back();
-      heap_.pop_back();
+    while (!queue_empty() && face_count_ > target) {
+      const HeapEntry e = queue_pop();
       if (version_[e.a] != e.va || version_[e.b] != e.vb) continue;  // superseded
       if (vertex_faces_[e.a].empty() || vertex_faces_[e.b].empty()) continue;
-      if (!evaluate(e.a, e.b, &c)) continue;
+      if (!evaluate(e.a, e.b, &c, sc)) continue;
       bool ok = valid(c);
-      if (!ok && c.optimal) segment_alternatives(&c);
+      if (!ok && c.optimal) segment_alternatives(&c, sc);
       // The best placement is invalid: try the others in cost order; one that costs more than the
       // next queued collapse goes back into the queue at its cost.
       for (size_t i = 0; !ok && i < c.alternatives.size(); ++i) {
         const auto [cost, t] = c.alternatives[i];
-        if (!heap_.empty() && key(cost, c) > heap_.front().cost) {
+        if (!queue_empty() && key(cost, c) > queue_top_cost()) {
           heap_push(key(cost, c), e.a, e.b);
           break;
         }
@@ -835,17 +1046,23 @@ void Simplifier::run(int64_t target) {
       }
       if (!ok) continue;
       const bool locked = kind_[c.s] == Kind::kLocked;
-      if (locked) neighbors(c.r, &nb);
+      if (locked) neighbors(c.r, &nb, sc);
       apply(c);
       ++done;
       // Every edge at s changes cost (eagerly re-evaluated: costs are not monotone when the
       // placement falls back to the segment candidates). A locked s neither moves nor changes the
       // cost of its other edges (a collapse into s costs what the removed vertex adds), so only
       // the edges it took over from r are new.
-      if (!locked) neighbors(c.s, &nb);
       const int32_t sv = c.s;
-      for (int32_t u : nb)
-        if (u != sv && evaluate(sv, u, &c)) heap_push(key(c.cost, c), sv, u);
+      if (locked) {
+        for (int32_t u : nb)
+          if (u != sv && evaluate(sv, u, &c, sc)) heap_push(key(c.cost, c), sv, u);
+      } else {
+        fan(sv, &sc.fan, sc);
+        for (const FanEdge& edge : sc.fan)
+          if (evaluate_edge(sv, edge.u, edge.f, edge.n, &c, sc))
+            heap_push(key(c.cost, c), sv, edge.u);
+      }
     }
     ++result_->passes;
     if (done == 0) break;
@@ -866,17 +1083,17 @@ void Simplifier::explain_stop(std::vector<int32_t>* nb) {
     d.locked_seam += lock_reason_[v] == kLockSeam;
     d.locked_both += lock_reason_[v] == kLockBoth;
     d.locked_nonmanifold += lock_reason_[v] == kLockNonmanifold;
-    neighbors(v, nb);
+    neighbors(v, nb, scratch_[0]);
     for (int32_t u : *nb) {
       if (u < v) continue;
       ++d.edges;
       if (kind_[u] == Kind::kLocked && kind_[v] == Kind::kLocked) {
         ++d.edges_locked;
-      } else if (!evaluate(v, u, &c)) {
+      } else if (!evaluate(v, u, &c, scratch_[0])) {
         ++d.edges_constrained;
       } else {
         bool ok = valid(c);
-        if (!ok && c.optimal) segment_alternatives(&c);
+        if (!ok && c.optimal) segment_alternatives(&c, scratch_[0]);
         for (size_t i = 0; !ok && i < c.alternatives.size(); ++i) {
           place_on_segment(c.alternatives[i].second, c.alternatives[i].first, &c);
           ok = valid(c);

@@ -22,13 +22,17 @@
 // or it is invalid); a curve pair to the end or midpoint of its edge, each side's UV interpolated
 // on its own chart; anything into a locked or curve vertex stays at that vertex.
 // A collapse (r -> s) is taken only if it keeps the link condition (no new non-manifold edge, no
-// duplicate face), turns no face normal by more than acos(min_normal_cos) nor leaves one more
-// than 90 degrees from its input face, creates no face of near-zero area, and flips no UV
-// triangle. Priority queue with lazy deletion (a collapse re-evaluates the edges at its surviving
-// vertex at once: their costs need not grow, since a placement that falls back to the segment
-// candidates depends on where the vertices are), rebuilt when it runs dry (up to 16 passes).
-// Cost O(#F log #F) on meshes of bounded valence; single-threaded; ~10-30 us per collapse
-// (bench/simplify_bench.cpp). With saliency and a Hausdorff guard, one more plain run.
+// duplicate face: a valence-3 r inside the triangle of its neighbours may go unless that
+// triangle is already a face), turns no face normal by more than acos(min_normal_cos) nor
+// leaves one more than 90 degrees from its input face, creates no face of near-zero area, and
+// flips no UV triangle. Priority queue with lazy deletion (a collapse re-evaluates the edges at
+// its surviving vertex at once: their costs need not grow, since a placement that falls back to
+// the segment candidates depends on where the vertices are), rebuilt when it runs dry (up to 16
+// passes). Cost O(#F log #F) on meshes of bounded valence. Threads (SimplifyOptions::threads)
+// classify beside the face quadrics and evaluate every edge for the queue; the collapses run in
+// one order on one thread, so the result does not depend on the thread count. ~4-6 us per
+// collapse on the bench machine (bench/simplify_bench.cpp, docs/simplify.md). With saliency and
+// a Hausdorff guard, one more plain run.
 #pragma once
 
 #include <cstdint>
@@ -86,6 +90,10 @@ struct SimplifyOptions {
   /// instead of 15, but sal-RMS <= 0.7x on 5 instead of 11: it trades the weighting's gain for
   /// a bounded worst case. Costs one extra plain run (~1.8x the time).
   double hausdorff_guard = kDefaultHausdorffGuard;
+  /// Threads for the parallel parts (classification beside the face quadrics; evaluating every
+  /// edge when the queue is filled); 0: the hardware's. The collapses themselves run in order on
+  /// one thread, and the result is the same for any thread count.
+  int threads = 0;
 };
 
 enum class StopReason {
