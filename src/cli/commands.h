@@ -19,6 +19,12 @@ struct CommandEntry {
 /// All registered commands (filled by static registration before main runs).
 std::vector<CommandEntry>& command_registry();
 
+/// The network commands of a build with LibTorch run in `texsal-nn`, installed beside `texsal`
+/// (which does not link LibTorch: its start-up costs about 0.4 s per process). In `texsal`,
+/// replaces this process by `texsal-nn` with the same arguments. Throws Error when this build
+/// has no LibTorch, or `texsal-nn` cannot be started. In `texsal-nn` it is never called.
+[[noreturn]] void run_network_binary(const char* command);
+
 struct CommandRegistration {
   CommandRegistration(int order, CommandFactory factory) {
     command_registry().push_back({order, factory});

@@ -126,7 +126,7 @@ void run_predict(const PredictArgs& a) {
         "e.g. ../shared/data/reference/spot/weights.pt); without weights use --method classical");
   }
 #ifndef TEXSAL_WITH_TORCH
-  throw Error("predict: this texsal was built without LibTorch (-DTEXSAL_WITH_TORCH=OFF)");
+  run_network_binary("predict");
 #else
   nn::PredictorOptions popt;
   popt.device = a.device;

@@ -346,9 +346,7 @@ void add_train_command(CLI::App& app) {
 void add_train_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("train", "Train the saliency network (needs LibTorch)");
   cmd->allow_extras();
-  cmd->callback([]() {
-    throw Error("train: this texsal was built without LibTorch (-DTEXSAL_WITH_TORCH=OFF)");
-  });
+  cmd->callback([]() { run_network_binary("train"); });
 }
 
 #endif
