@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
 
 #include "support/test_helpers.h"
 #include "texsal/saliency/face_values.h"
@@ -26,6 +28,38 @@ TEST(PredictCli, SpotEqualsExpectedSaliency) {
   std::printf("texsal predict spot: max abs %.3g vs expected_saliency.csv\n", err);
   EXPECT_LE(err, 1e-3);
   EXPECT_TRUE(test::file_exists(dir + "/spot.glb"));
+}
+
+TEST(PredictCli, NetworkCommandsRunInTexsalNnBesideTexsal) {
+  // texsal does not link LibTorch: predict --weights and train hand over to texsal-nn. train's
+  // help is texsal-nn's real one; a texsal copied away from texsal-nn says what is missing.
+  const test::RunResult help = test::run_texsal("train --help");
+  ASSERT_EQ(help.exit_code, 0) << help.err;
+  EXPECT_NE(help.out.find("--dataset"), std::string::npos) << help.out;
+  EXPECT_NE(help.out.find("--resume"), std::string::npos) << help.out;
+
+  const std::string dir = test::temp_dir("predict-alone");
+  const std::string alone = dir + "/texsal";
+  std::filesystem::copy_file(TEXSAL_BINARY, alone);
+  std::filesystem::permissions(alone, std::filesystem::perms::owner_all);
+  const std::string out_csv = dir + "/spot.csv";
+  const std::string cmd = "'" + alone + "' predict '" +
+                          test::shared_mesh("keenan-crane/spot/spot_textured.obj") +
+                          "' --weights '" + test::shared_data() + kWeights + "' -o '" + out_csv +
+                          "' 2>'" + dir + "/err.txt'";
+  const int status = std::system(cmd.c_str());
+  EXPECT_NE(status, 0);
+  const std::string err = test::read_text(dir + "/err.txt");
+  EXPECT_NE(err.find("texsal-nn"), std::string::npos) << err;
+  EXPECT_NE(err.find("cannot start"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_FALSE(test::file_exists(out_csv));
+  // Without the network the same copy works: the training-free default needs no LibTorch.
+  const std::string classical = "'" + alone + "' predict '" +
+                                test::shared_mesh("keenan-crane/spot/spot_textured.obj") +
+                                "' -o '" + out_csv + "' 2>/dev/null";
+  EXPECT_EQ(std::system(classical.c_str()), 0);
+  EXPECT_EQ(read_face_values(out_csv, 5856).size(), 5856u);
 }
 
 TEST(PredictCli, SeveralMeshesFromAListIntoAFolder) {
