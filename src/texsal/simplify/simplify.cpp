@@ -78,7 +78,7 @@ struct Collapse {
   double cost = 0.0;
   bool moves_s = true;   ///< false: s keeps its position and UVs (a half-edge collapse)
   bool optimal = false;  ///< placed at the quadric's optimum (alternatives not computed yet)
-  double w_eff = 1.0;    ///< mean importance weight of the merged wedges' area (guard)
+  double w_eff = 1.0;    ///< mean importance weight of the merged wedges' area (guard; else 1)
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   int32_t edge_faces[2] = {kNone, kNone};  ///< the faces on edge r-s (removed by the collapse)
   int n_edge_faces = 0;
@@ -99,32 +99,130 @@ struct HeapEntry {
 };
 
 /// Sorts entries by cost, stably (LSD radix sort on the bits of the cost: costs are >= +0 and
-/// finite or +inf, and such doubles order as their bit patterns). O(n); `tmp` is scratch.
+/// finite or +inf, and such doubles order as their bit patterns). O(n): one pass for the six
+/// 11-bit digit histograms, then one scatter per digit that is not the same for all; `tmp` is
+/// scratch.
 void radix_sort_by_cost(std::vector<HeapEntry>* v, std::vector<HeapEntry>* tmp) {
-  constexpr int kBits = 11, kBuckets = 1 << kBits;
+  constexpr int kBits = 11, kDigits = (64 + kBits - 1) / kBits, kBuckets = 1 << kBits;
   tmp->resize(v->size());
-  std::vector<size_t> count(kBuckets);
+  std::vector<uint32_t> count(static_cast<size_t>(kDigits) * kBuckets, 0u);
   auto bits = [](double x) {
     uint64_t u;
     std::memcpy(&u, &x, sizeof u);
     return u;
   };
-  for (int shift = 0; shift < 64; shift += kBits) {
-    std::fill(count.begin(), count.end(), size_t{0});
-    for (const HeapEntry& e : *v) ++count[(bits(e.cost) >> shift) & (kBuckets - 1)];
-    if (std::find(count.begin(), count.end(), v->size()) != count.end()) continue;  // one bucket
-    size_t sum = 0;
-    for (size_t& c : count) sum += std::exchange(c, sum);
-    for (const HeapEntry& e : *v) (*tmp)[count[(bits(e.cost) >> shift) & (kBuckets - 1)]++] = e;
+  for (const HeapEntry& e : *v) {
+    const uint64_t u = bits(e.cost);
+    for (int d = 0; d < kDigits; ++d) ++count[d * kBuckets + ((u >> (d * kBits)) & (kBuckets - 1))];
+  }
+  for (int d = 0; d < kDigits; ++d) {
+    uint32_t* c = &count[static_cast<size_t>(d) * kBuckets];
+    if (std::find(c, c + kBuckets, static_cast<uint32_t>(v->size())) != c + kBuckets) continue;
+    uint32_t sum = 0;
+    for (int i = 0; i < kBuckets; ++i) sum += std::exchange(c[i], sum);
+    const int shift = d * kBits;
+    for (const HeapEntry& e : *v) (*tmp)[c[(bits(e.cost) >> shift) & (kBuckets - 1)]++] = e;
     v->swap(*tmp);
   }
 }
 
 /// An edge at a vertex (Simplifier::fan()).
 struct FanEdge {
-  int32_t u;     ///< the other end
-  int n;         ///< faces on the edge
-  int32_t f[2];  ///< the first two of them
+  int32_t u;      ///< the other end
+  int n;          ///< faces on the edge
+  int32_t f[2];   ///< the first two of them
+  int32_t wv[2];  ///< the wedge of the fan's vertex in f[i]
+  int32_t wu[2];  ///< the wedge of u in f[i]
+};
+
+/// The faces of each vertex, every list in one pool (no allocation per vertex): list v is
+/// pool_[begin_[v], begin_[v] + size_[v]) with room for cap_[v]. A list that outgrows its room
+/// moves to the pool's end with twice the room (amortised O(1) a face). A list read through
+/// operator[] stays valid until the next push_back() or append().
+class FaceLists {
+ public:
+  struct List {
+    const int32_t *b, *e;
+    const int32_t* begin() const { return b; }
+    const int32_t* end() const { return e; }
+    size_t size() const { return static_cast<size_t>(e - b); }
+    bool empty() const { return b == e; }
+    int32_t operator[](size_t i) const { return b[i]; }
+  };
+  /// n empty lists with room for room[v] faces each.
+  void init(const std::vector<int32_t>& room) {
+    const size_t n = room.size();
+    begin_.resize(n);
+    size_.assign(n, 0);
+    cap_.assign(room.begin(), room.end());
+    uint32_t at = 0;
+    for (size_t v = 0; v < n; ++v) {
+      begin_[v] = at;
+      at += static_cast<uint32_t>(room[v]);
+    }
+    pool_.assign(at, 0);
+  }
+  int32_t num_lists() const { return static_cast<int32_t>(begin_.size()); }
+  /// A new empty list (no room yet); returns its index.
+  int32_t add_list() {
+    begin_.push_back(static_cast<uint32_t>(pool_.size()));
+    size_.push_back(0);
+    cap_.push_back(0);
+    return num_lists() - 1;
+  }
+  List operator[](int32_t v) const {
+    const int32_t* b = pool_.data() + begin_[v];
+    return {b, b + size_[v]};
+  }
+  void push_back(int32_t v, int32_t f) {
+    reserve(v, size_[v] + 1);
+    pool_[begin_[v] + size_[v]++] = f;
+  }
+  /// Removes the first f of list v (which holds it), keeping the order of the rest.
+  void erase_first(int32_t v, int32_t f) {
+    int32_t* b = data(v);
+    int32_t* e = b + size_[v];
+    int32_t* at = std::find(b, e, f);
+    std::copy(at + 1, e, at);
+    --size_[v];
+  }
+  /// Removes the faces of list v for which pred(f) holds, keeping the order of the rest.
+  template <typename Pred>
+  void remove_if(int32_t v, Pred pred) {
+    int32_t* b = data(v);
+    size_[v] = static_cast<uint32_t>(std::remove_if(b, b + size_[v], pred) - b);
+  }
+  /// Appends list r to list s (keeping both orders) and empties r. If s has no room but r has,
+  /// the two swap their room.
+  void append(int32_t s, int32_t r) {
+    const uint32_t total = size_[s] + size_[r];
+    if (cap_[s] < total && cap_[r] >= total) {
+      int32_t* rb = data(r);
+      std::copy_backward(rb, rb + size_[r], rb + total);
+      std::copy(data(s), data(s) + size_[s], rb);
+      std::swap(begin_[s], begin_[r]);
+      std::swap(cap_[s], cap_[r]);
+    } else {
+      reserve(s, total);
+      std::copy(data(r), data(r) + size_[r], data(s) + size_[s]);
+    }
+    size_[s] = total;
+    size_[r] = 0;
+  }
+
+ private:
+  int32_t* data(int32_t v) { return pool_.data() + begin_[v]; }
+  void reserve(int32_t v, uint32_t n) {
+    if (n <= cap_[v]) return;
+    const uint32_t cap = std::max<uint32_t>(4, 2 * n);
+    const uint32_t at = static_cast<uint32_t>(pool_.size());
+    pool_.resize(pool_.size() + cap);
+    std::copy(pool_.begin() + begin_[v], pool_.begin() + begin_[v] + size_[v], pool_.begin() + at);
+    begin_[v] = at;
+    cap_[v] = cap;
+  }
+  std::vector<int32_t> pool_;
+  std::vector<uint32_t> begin_, size_, cap_;
 };
 
 /// Scratch buffers of one thread's evaluations.
@@ -220,19 +318,25 @@ class Simplifier {
   void fan(int32_t v, std::vector<FanEdge>* out, Scratch& sc) const {
     out->clear();
     const uint32_t st = sc.next_stamp();
-    for (int32_t f : vertex_faces_[v])
+    for (int32_t f : vertex_faces_[v]) {
+      const int kv = corner_of(f, v);
       for (int c = 0; c < 3; ++c) {
+        if (c == kv) continue;
         const int32_t u = fv_[3 * f + c];
-        if (u == v) continue;
         if (sc.mark[u] != st) {
           sc.mark[u] = st;
           sc.slot[u] = static_cast<int32_t>(out->size());
-          out->push_back({u, 0, {kNone, kNone}});
+          out->push_back({u, 0, {kNone, kNone}, {kNone, kNone}, {kNone, kNone}});
         }
         FanEdge& e = (*out)[sc.slot[u]];
-        if (e.n < 2) e.f[e.n] = f;
+        if (e.n < 2) {
+          e.f[e.n] = f;
+          e.wv[e.n] = fw_[3 * f + kv];
+          e.wu[e.n] = fw_[3 * f + c];
+        }
         ++e.n;
       }
+    }
   }
   // The distinct neighbours of v, in the order of its face list. O(deg v).
   void neighbors(int32_t v, std::vector<int32_t>* out, Scratch& sc) const {
@@ -276,9 +380,10 @@ class Simplifier {
     out->erase(std::unique(out->begin(), out->end()), out->end());
   }
   bool evaluate(int32_t a, int32_t b, Collapse* c, Scratch& sc) const;
-  /// evaluate() with the faces of edge a-b given (all n_faces of them, or the first two).
-  bool evaluate_edge(int32_t a, int32_t b, const int32_t* faces, int n_faces, Collapse* c,
-                     Scratch& sc) const;
+  /// evaluate() with the faces of edge a-b given (all n_faces of them, or the first two), and
+  /// the wedges of a (wa) and b (wb) in the first two.
+  bool evaluate_edge(int32_t a, int32_t b, const int32_t* faces, const int32_t* wa,
+                     const int32_t* wb, int n_faces, Collapse* c, Scratch& sc) const;
   bool segment_collapse(int32_t r, int32_t s, const std::vector<double>& ts, Collapse* c,
                         Scratch& sc) const;
   double segment_cost(int32_t r, int32_t s, double t, bool endpoint, const Scratch& sc) const;
@@ -309,7 +414,7 @@ class Simplifier {
   std::vector<int32_t> rep_;        // welded vertex -> first original vertex
   std::vector<int32_t> fv_, fw_;    // #F x 3 welded vertex / wedge per corner
   std::vector<uint8_t> face_alive_;
-  std::vector<std::vector<int32_t>> vertex_faces_;  // live faces only (apply() keeps them so)
+  FaceLists vertex_faces_;  // live faces only (apply() keeps them so)
   std::vector<Wedge> wedges_;
   std::vector<AttributeQuadric> wq_;
   std::vector<double> wedge_area_, wedge_weighted_area_;  // per wedge: sum of area, of area x w
@@ -349,7 +454,7 @@ class Simplifier {
   int threads_ = 1;
   // Scratch per thread (the queue is filled on several threads); [0] is the main thread's.
   std::vector<Scratch> scratch_;
-  std::vector<int32_t> tmp_a_, tmp_b_;  // main-thread scratch of apply()
+  std::vector<int32_t> tmp_a_, tmp_b_, tmp_c_;  // main-thread scratch of apply()
 };
 
 void Simplifier::setup() {
@@ -371,7 +476,6 @@ void Simplifier::setup() {
   fv_ = weld.faces;
   fw_.assign(3 * static_cast<size_t>(nf), kNone);
   face_alive_.assign(nf, 1);
-  vertex_faces_.assign(nw, {});
   std::vector<int32_t> valence(nw, 0);
   for (int32_t f = 0; f < nf; ++f) {
     const int32_t* v = &fv_[3 * f];
@@ -383,10 +487,10 @@ void Simplifier::setup() {
     for (int c = 0; c < 3; ++c) ++valence[v[c]];
     ++face_count_;
   }
-  for (int32_t v = 0; v < nw; ++v) vertex_faces_[v].reserve(valence[v]);
+  vertex_faces_.init(valence);
   for (int32_t f = 0; f < nf; ++f)
     if (face_alive_[f])
-      for (int c = 0; c < 3; ++c) vertex_faces_[fv_[3 * f + c]].push_back(f);
+      for (int c = 0; c < 3; ++c) vertex_faces_.push_back(fv_[3 * f + c], f);
   split_back_to_back();
   // Wedges: the distinct (uv, material) of each welded vertex's corners, numbered vertex by
   // vertex (so the wedges of nearby vertices sit together). A vertex has few: linear search.
@@ -480,12 +584,11 @@ void Simplifier::split_back_to_back() {
         twin_vertex[v] = static_cast<int32_t>(p_.size());
         p_.push_back(p_[v]);
         rep_.push_back(rep_[v]);
-        vertex_faces_.emplace_back();
+        vertex_faces_.add_list();
       }
-      auto& fs = vertex_faces_[v];
-      fs.erase(std::find(fs.begin(), fs.end(), g));
+      vertex_faces_.erase_first(v, g);
       fv_[3 * g + k] = twin_vertex[v];
-      vertex_faces_[twin_vertex[v]].push_back(g);
+      vertex_faces_.push_back(twin_vertex[v], g);
     }
     ++result_->back_to_back_faces;
   }
@@ -522,7 +625,7 @@ void Simplifier::classify() {
   kind_.assign(nw, Kind::kManifold);
   lock_reason_.assign(nw, kLockNone);
   for (int32_t v = 0; v < nw; ++v) {
-    const auto& faces = vertex_faces_[v];
+    const FaceLists::List faces = vertex_faces_[v];
     if (faces.empty()) {
       kind_[v] = Kind::kLocked;
       continue;
@@ -710,9 +813,14 @@ bool Simplifier::segment_collapse(int32_t r, int32_t s, const std::vector<double
   // t = 1 alone (s stays): the cost is what r adds at s's place. Otherwise s moves too and the
   // cost is the total error of the merged vertex, its unmerged wedges included.
   const bool endpoint = ts.size() == 1 && ts[0] == 1.0;
-  if (!endpoint) wedges_of(s, &sc.d);
   sc.merge = c->merge;
   c->alternatives.clear();
+  if (endpoint) {  // one placement, no alternatives to sort
+    const double cost = segment_cost(r, s, 1.0, true, sc);
+    place_on_segment(1.0, cost, c);
+    return std::isfinite(cost);
+  }
+  wedges_of(s, &sc.d);
   for (double t : ts) c->alternatives.push_back({segment_cost(r, s, t, endpoint, sc), t});
   sort_by_cost(&c->alternatives);
   const auto best = c->alternatives.front();
@@ -735,25 +843,28 @@ bool Simplifier::evaluate(int32_t a, int32_t b, Collapse* c, Scratch& sc) const 
   c->optimal = false;
   if (kind_[a] == Kind::kLocked && kind_[b] == Kind::kLocked) return false;  // neither may move
   faces_with(a, b, &sc.a);
-  return evaluate_edge(a, b, sc.a.data(), static_cast<int>(sc.a.size()), c, sc);
+  const int n = static_cast<int>(sc.a.size());
+  int32_t wa[2] = {kNone, kNone}, wb[2] = {kNone, kNone};
+  for (int i = 0; i < std::min(n, 2); ++i) {
+    wa[i] = fw_[3 * sc.a[i] + corner_of(sc.a[i], a)];
+    wb[i] = fw_[3 * sc.a[i] + corner_of(sc.a[i], b)];
+  }
+  return evaluate_edge(a, b, sc.a.data(), wa, wb, n, c, sc);
 }
 
-bool Simplifier::evaluate_edge(int32_t a, int32_t b, const int32_t* faces, int n_faces, Collapse* c,
-                               Scratch& sc) const {
+bool Simplifier::evaluate_edge(int32_t a, int32_t b, const int32_t* faces, const int32_t* wa,
+                               const int32_t* wb, int n_faces, Collapse* c, Scratch& sc) const {
   c->optimal = false;
   if (kind_[a] == Kind::kLocked && kind_[b] == Kind::kLocked) return false;  // neither may move
   if (n_faces < 1 || n_faces > 2) return false;
   c->n_edge_faces = n_faces;
   for (int i = 0; i < n_faces; ++i) c->edge_faces[i] = faces[i];
   bool special = n_faces == 1;
-  if (!special) {
-    const int32_t f = faces[0], g = faces[1];
-    special = fw_[3 * f + corner_of(f, a)] != fw_[3 * g + corner_of(g, a)] ||
-              fw_[3 * f + corner_of(f, b)] != fw_[3 * g + corner_of(g, b)];
-  }
+  if (!special) special = wa[0] != wa[1] || wb[0] != wb[1];
   const Kind ka = kind_[a], kb = kind_[b];
   enum Mode { kOptimal, kSegment, kEndpoint } mode;
   int32_t r = a, s = b;
+  const int32_t *wrs = wa, *wss = wb;  // the wedges of r and s on the edge's faces
   if (special) {
     if (ka == Kind::kCurve && kb == Kind::kCurve) {
       mode = kSegment;
@@ -762,6 +873,7 @@ bool Simplifier::evaluate_edge(int32_t a, int32_t b, const int32_t* faces, int n
     } else if (ka == Kind::kLocked && kb == Kind::kCurve) {
       mode = kEndpoint;
       std::swap(r, s);
+      std::swap(wrs, wss);
     } else {
       return false;
     }
@@ -773,6 +885,7 @@ bool Simplifier::evaluate_edge(int32_t a, int32_t b, const int32_t* faces, int n
     } else if (kb == Kind::kManifold) {
       mode = kEndpoint;
       std::swap(r, s);
+      std::swap(wrs, wss);
     } else {
       return false;
     }
@@ -780,10 +893,11 @@ bool Simplifier::evaluate_edge(int32_t a, int32_t b, const int32_t* faces, int n
   c->r = r;
   c->s = s;
   // Wedge map r -> s from the faces on the edge; it must be a function covering r's wedges.
+  // (Not special: both faces have the same wedge at either end, one pair.)
   c->merge.clear();
-  for (int i = 0; i < n_faces; ++i) {
-    const int32_t f = faces[i];
-    const int32_t wr = fw_[3 * f + corner_of(f, r)], ws = fw_[3 * f + corner_of(f, s)];
+  if (!special) c->merge.push_back({wrs[0], wss[0]});
+  for (int i = 0; special && i < n_faces; ++i) {
+    const int32_t wr = wrs[i], ws = wss[i];
     bool found = false;
     for (const auto& m : c->merge) {
       if (m.first == wr) {
@@ -801,7 +915,8 @@ bool Simplifier::evaluate_edge(int32_t a, int32_t b, const int32_t* faces, int n
       if (!found) return false;
     }
   }
-  {
+  c->w_eff = 1.0;
+  if (guard_cap_ < std::numeric_limits<double>::infinity()) {  // read by key() only
     double area = 0.0, weighted = 0.0;
     for (const auto& [wr, ws] : c->merge) {
       area += wedge_area_[wr] + wedge_area_[ws];
@@ -919,22 +1034,33 @@ void Simplifier::apply(const Collapse& c) {
   if (!sal_num_.empty()) {
     // A removed face hands its saliency mass to the faces that take its place: those of r or s
     // on its apex (the two edges that merge into one).
-    for (int32_t f : tmp_a_) {
-      int32_t apex = kNone;
-      for (int k = 0; k < 3; ++k)
-        if (fv_[3 * f + k] != r && fv_[3 * f + k] != s) apex = fv_[3 * f + k];
-      tmp_b_.clear();
-      for (int32_t v : {r, s})
-        for (int32_t g : vertex_faces_[v])
-          if (face_alive_[g] &&
-              (fv_[3 * g] == apex || fv_[3 * g + 1] == apex || fv_[3 * g + 2] == apex))
-            tmp_b_.push_back(g);
-      if (tmp_b_.empty())
+    // One pass over the faces of r, then s, for both removed faces' receivers.
+    const int n = static_cast<int>(tmp_a_.size());
+    int32_t apex[2] = {kNone, kNone};
+    for (int i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) {
+        const int32_t x = fv_[3 * tmp_a_[i] + k];
+        if (x != r && x != s) apex[i] = x;
+      }
+    tmp_b_.clear();
+    tmp_c_.clear();
+    for (int32_t v : {r, s})
+      for (int32_t g : vertex_faces_[v]) {
+        if (!face_alive_[g]) continue;
+        const int32_t* q = &fv_[3 * g];
+        for (int i = 0; i < n; ++i)
+          if (q[0] == apex[i] || q[1] == apex[i] || q[2] == apex[i])
+            (i == 0 ? tmp_b_ : tmp_c_).push_back(g);
+      }
+    for (int i = 0; i < n; ++i) {
+      const int32_t f = tmp_a_[i];
+      std::vector<int32_t>& to = i == 0 ? tmp_b_ : tmp_c_;
+      if (to.empty())
         for (int32_t g : vertex_faces_[s])
-          if (face_alive_[g]) tmp_b_.push_back(g);
-      for (int32_t g : tmp_b_) {
-        sal_num_[g] += sal_num_[f] / static_cast<double>(tmp_b_.size());
-        sal_den_[g] += sal_den_[f] / static_cast<double>(tmp_b_.size());
+          if (face_alive_[g]) to.push_back(g);
+      for (int32_t g : to) {
+        sal_num_[g] += sal_num_[f] / static_cast<double>(to.size());
+        sal_den_[g] += sal_den_[f] / static_cast<double>(to.size());
       }
     }
   }
@@ -945,8 +1071,9 @@ void Simplifier::apply(const Collapse& c) {
     wedge_weighted_area_[ws] += wedge_weighted_area_[wr];
   }
   for (const auto& [ws, uv] : c.new_uv) wedges_[ws].uv = uv;
+  // s's live faces, then r's (relabelled), in order.
+  vertex_faces_.remove_if(r, [&](int32_t f) { return !face_alive_[f]; });
   for (int32_t f : vertex_faces_[r]) {
-    if (!face_alive_[f]) continue;
     const int k = corner_of(f, r);
     fv_[3 * f + k] = s;
     int32_t w = fw_[3 * f + k];
@@ -956,20 +1083,16 @@ void Simplifier::apply(const Collapse& c) {
         break;
       }
     fw_[3 * f + k] = w;
-    vertex_faces_[s].push_back(f);
   }
-  auto& fs = vertex_faces_[s];
-  fs.erase(std::remove_if(fs.begin(), fs.end(), [&](int32_t f) { return !face_alive_[f]; }),
-           fs.end());
+  vertex_faces_.remove_if(s, [&](int32_t f) { return !face_alive_[f]; });
+  vertex_faces_.append(s, r);
   // The apexes of the removed faces drop them too, so every face list holds live faces only.
   for (int32_t f : tmp_a_)
     for (int k = 0; k < 3; ++k) {
       const int32_t x = fv_[3 * f + k];
       if (x == r || x == s) continue;
-      auto& fx = vertex_faces_[x];
-      fx.erase(std::remove(fx.begin(), fx.end(), f), fx.end());
+      vertex_faces_.remove_if(x, [f](int32_t g) { return g == f; });
     }
-  std::vector<int32_t>().swap(vertex_faces_[r]);
   ++version_[r];
   // A locked s neither moves nor changes the cost of its other edges: its queued edges stay valid.
   if (kind_[s] != Kind::kLocked) ++version_[s];
@@ -992,7 +1115,7 @@ void Simplifier::fill_queue() {
       if (vertex_faces_[v].empty()) continue;
       fan(v, &edges, sc);
       for (const FanEdge& e : edges)
-        if (e.u > v && evaluate_edge(v, e.u, e.f, e.n, &c, sc))
+        if (e.u > v && evaluate_edge(v, e.u, e.f, e.wv, e.wu, e.n, &c, sc))
           out.push_back({key(c.cost, c), v, e.u, version_[v], version_[e.u]});
     }
   });
@@ -1060,7 +1183,7 @@ void Simplifier::run(int64_t target) {
       } else {
         fan(sv, &sc.fan, sc);
         for (const FanEdge& edge : sc.fan)
-          if (evaluate_edge(sv, edge.u, edge.f, edge.n, &c, sc))
+          if (evaluate_edge(sv, edge.u, edge.f, edge.wv, edge.wu, edge.n, &c, sc))
             heap_push(key(c.cost, c), sv, edge.u);
       }
     }
