@@ -30,10 +30,13 @@ foreach(module ${_cli_modules})
 endforeach()
 texsal_warnings(texsal_cli_common)
 
-# glibc malloc costs 5-10x in page faults on large buffers (DESIGN.md): link tcmalloc.
-find_library(TEXSAL_TCMALLOC NAMES tcmalloc_minimal libtcmalloc_minimal.so.4)
-if(NOT TEXSAL_TCMALLOC)
-  message(WARNING "tcmalloc not found (Debian libtcmalloc-minimal4): inference will be slower")
+# glibc malloc costs 5-10x in page faults on LibTorch's large tensors (DESIGN.md): link tcmalloc
+# in a LibTorch build (not in the sanitizer build, which has none: ASan needs its own allocator).
+if(TEXSAL_WITH_TORCH)
+  find_library(TEXSAL_TCMALLOC NAMES tcmalloc_minimal libtcmalloc_minimal.so.4)
+  if(NOT TEXSAL_TCMALLOC)
+    message(WARNING "tcmalloc not found (Debian libtcmalloc-minimal4): inference will be slower")
+  endif()
 endif()
 
 function(texsal_cli_executable name with_torch)
@@ -48,7 +51,7 @@ function(texsal_cli_executable name with_torch)
   elseif(TEXSAL_WITH_TORCH)
     target_compile_definitions(${name} PRIVATE TEXSAL_NN_EXECUTABLE="texsal-nn")
   endif()
-  if(TEXSAL_TCMALLOC)
+  if(TEXSAL_WITH_TORCH AND TEXSAL_TCMALLOC)
     target_link_libraries(${name} PRIVATE "${TEXSAL_TCMALLOC}")
   endif()
   texsal_warnings(${name})
