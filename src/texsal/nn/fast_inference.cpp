@@ -96,21 +96,22 @@ torch::Tensor dnn_conv1d(const torch::Tensor& x, const torch::Tensor& w, const t
   return dnn_conv2d(x.unsqueeze(2), w.unsqueeze(2), b, 0, pad).squeeze(2);
 }
 
-torch::Tensor conv1d_relu(const torch::Tensor& x, const FoldedConv& c, bool relu = true) {
+// A convolution along the face axis with `pad` zeros at both ends: [1,C,L] -> [1,O,L+2pad-k+1].
+torch::Tensor conv1d_padded(const torch::Tensor& x, const FoldedConv& c, int64_t pad, bool relu) {
   torch::Tensor y;
   const int64_t k = c.weight.size(2);
   if (k == 1) {
-    y = dnn_conv1d(x, c.weight, c.bias, c.padding);
+    y = dnn_conv1d(x, c.weight, c.bias, pad);
   } else {
     // oneDNN runs k > 1 convolutions along a long axis at a third of its 1x1 speed, so: one 1x1
     // convolution producing every tap's output (weight [k*O, C, 1], taps_ in FastNet), then a
-    // shifted sum of the k slices with zero padding at both ends.
-    const int64_t o = c.weight.size(0), f = x.size(2);
-    const torch::Tensor taps = dnn_conv1d(x, c.taps, {}, 0);  // [1, k*O, F]
-    y = c.bias.reshape({1, o, 1}).expand({1, o, f}).contiguous();
+    // shifted sum of the k slices, where the padding contributes nothing.
+    const int64_t o = c.weight.size(0), l = x.size(2), len = l + 2 * pad - k + 1;
+    const torch::Tensor taps = dnn_conv1d(x, c.taps, {}, 0);  // [1, k*O, L]
+    y = c.bias.reshape({1, o, 1}).expand({1, o, len}).contiguous();
     for (int64_t t = 0; t < k; ++t) {
-      const int64_t d = t - c.padding;  // out[f] += tap_t[f + d]
-      const int64_t lo = std::max<int64_t>(0, -d), hi = std::min<int64_t>(f, f - d);
+      const int64_t d = t - pad;  // out[j] += tap_t[j + d]
+      const int64_t lo = std::max<int64_t>(0, -d), hi = std::min<int64_t>(len, l - d);
       if (hi <= lo) continue;
       y.narrow(2, lo, hi - lo).add_(taps.narrow(1, t * o, o).narrow(2, lo + d, hi - lo));
     }
@@ -118,15 +119,28 @@ torch::Tensor conv1d_relu(const torch::Tensor& x, const FoldedConv& c, bool relu
   return relu ? y.relu_() : y;
 }
 
-// A convolution along the face axis without padding: [1,C,L] -> [1,O,L-k+1], in the taps form.
-torch::Tensor conv1d_valid(const torch::Tensor& x, const FoldedConv& c, bool relu) {
-  const int64_t k = c.weight.size(2);
-  if (k == 1) return conv1d_relu(x, FoldedConv{c.weight, c.bias, 0, {}}, relu);
-  const int64_t o = c.weight.size(0), len = x.size(2) - k + 1;
-  const torch::Tensor taps = dnn_conv1d(x, c.taps, {}, 0);  // [1, k*O, L]
-  torch::Tensor y = c.bias.reshape({1, o, 1}).expand({1, o, len}).contiguous();
-  for (int64_t t = 0; t < k; ++t) y.add_(taps.narrow(1, t * o, o).narrow(2, t, len));
-  return relu ? y.relu_() : y;
+// The layer as published: its own padding, so the output is as long as the input.
+torch::Tensor conv1d_relu(const torch::Tensor& x, const FoldedConv& c, bool relu = true) {
+  return conv1d_padded(x, c, c.padding, relu);
+}
+
+// Halos (the head in face chunks, the latent map in row bands): `t` holds positions [lo, hi) of
+// dim 2 of a window [want_lo, want_hi) that reaches past the mesh or image; the positions outside
+// are the first convolution's zero padding.
+torch::Tensor pad_to_window(const torch::Tensor& t, int64_t lo, int64_t hi, int64_t want_lo,
+                            int64_t want_hi) {
+  if (lo == want_lo && hi == want_hi) return t;
+  std::vector<int64_t> pad(2 * (t.dim() - 2), 0);  // constant_pad_nd: last dim first
+  pad[pad.size() - 2] = lo - want_lo;
+  pad.back() = want_hi - hi;
+  return torch::constant_pad_nd(t, pad);
+}
+// After a convolution in a halo window whose dim-2 position 0 is `first`: the outputs outside
+// [0, extent) are zeroed, because there they are the next convolution's zero padding.
+void zero_outside(torch::Tensor& t, int64_t first, int64_t extent) {
+  const int64_t len = t.size(2);
+  if (first < 0) t.narrow(2, 0, -first).zero_();
+  if (first + len > extent) t.narrow(2, extent - first, first + len - extent).zero_();
 }
 
 torch::Tensor conv2d_relu(const torch::Tensor& x, const FoldedConv& c) {
@@ -336,7 +350,9 @@ FastNet::FastNet(const TexMeshSaliencyNet& net) {
                            .to(torch::kFloat32);
   }
   texture_conv_ = fold_sequential(net->FaceTex_Descriptor->texture_conv, {3, 1, 0});
-  const std::vector<FoldedConv> tex = fold_sequential(net->FaceTex_Descriptor->tex_conv, {1, 1, 0});
+  // Without padding: the fast path pads conv0's input itself (top and left only) and replaces
+  // conv3's padding ring by tex_ring_.
+  const std::vector<FoldedConv> tex = fold_sequential(net->FaceTex_Descriptor->tex_conv, {0, 0, 0});
   tex_conv0_ = tex[0];
   tex_conv3_ = tex[1];
   tex_conv7_ = tex[2];
@@ -371,21 +387,13 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
   for (int64_t a = 0; a < h; a += kBand) {
     const int64_t b = std::min(h, a + kBand);
     const int64_t lo = std::max<int64_t>(0, a - halo), hi = std::min(h, b + halo);
-    torch::Tensor band = texture.narrow(2, lo, hi - lo);
-    // Rows outside the image are the first convolution's zero padding.
-    if (lo > a - halo || hi < b + halo) {
-      band = torch::constant_pad_nd(band, {0, 0, lo - (a - halo), (b + halo) - hi});
-    }
+    torch::Tensor band = pad_to_window(texture.narrow(2, lo, hi - lo), lo, hi, a - halo, b + halo);
     int64_t first = a - halo;  // image row of the band's row 0
     for (size_t k = 0; k < texture_conv_.size(); ++k) {
       const FoldedConv& c = texture_conv_[k];
       band = dnn_conv2d(band, c.weight, c.bias, 0, c.padding).relu_();
       first += c.padding;
-      const int64_t rows = band.size(2);
-      if (k + 1 < texture_conv_.size()) {  // rows outside: the next convolution's padding
-        if (first < 0) band.narrow(2, 0, -first).zero_();
-        if (first + rows > h) band.narrow(2, h - first, first + rows - h).zero_();
-      }
+      if (k + 1 < texture_conv_.size()) zero_outside(band, first, h);
     }
     hwc.narrow(0, a, b - a).copy_(band[0].permute({1, 2, 0}));
   }
@@ -399,8 +407,6 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
   TORCH_CHECK(tex_conv3_.weight.size(0) == kC2 && tex_conv7_.weight.size(0) == kOut,
               "fast texture path: tex_conv widths other than the published 32 and 64");
   const float* ring_value = tex_ring_.data_ptr<float>();  // [32]
-  const FoldedConv conv0_nopad{tex_conv0_.weight, tex_conv0_.bias, 0, {}};
-  const FoldedConv conv3_nopad{tex_conv3_.weight, tex_conv3_.bias, 0, {}};
   double sampling = 0;
   // Faces in chunks: the per-chunk temporaries stay small (cache, peak memory).
   constexpr int64_t kChunk = 2048;
@@ -441,9 +447,9 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
     sampling += std::chrono::duration<double>(Clock::now() - sample_start).count();
     // conv3x3 on the 8x8 samples with the top and left padding only: its 7x7 outputs are the
     // 9x9 computation's outputs 0..6, the only ones that reach the pools.
-    torch::Tensor y = conv2d_relu(patches, conv0_nopad);  // [n,32,7,7]
+    torch::Tensor y = conv2d_relu(patches, tex_conv0_);  // [n,32,7,7]
     // conv1x1 32->32 on the 7x7 cells that reach the pools (its padding ring is tex_ring_).
-    y = conv2d_relu(y, conv3_nopad);  // [n,32,7,7]
+    y = conv2d_relu(y, tex_conv3_);  // [n,32,7,7]
     // AvgPool(3, stride 3, pad 1, count_include_pad) over the 11x11 map whose outer ring is the
     // constant tex_ring_, restricted to the 3x3 windows the MaxPool(3) reads: window 0 covers
     // [pad, ring, y0], window 1 rows y1..y3, window 2 rows y4..y6 (likewise for columns), so
@@ -593,20 +599,15 @@ torch::Tensor FastNet::forward(const NetInputs& in, PredictTimings* t) {
     const torch::Tensor s3 = conv1d_relu(torch::cat({s2, t2}, 1), fusion_);
     t2.reset();
     torch::Tensor h = conv1d_relu(torch::cat({s1.narrow(2, lo, hi - lo), s2, s3}, 1), concat_);
-    // Positions a-4 .. b+4; those outside the mesh are conv_out's zero padding, and after each
-    // layer its outputs there are zeroed again, as the next layer's padding.
-    if (lo - (a - kHalo) > 0 || (b + kHalo) - hi > 0) {
-      h = torch::constant_pad_nd(h, {lo - (a - kHalo), (b + kHalo) - hi});
-    }
+    // Positions a-4 .. b+4: conv_out runs without padding in this window.
+    h = pad_to_window(h, lo, hi, a - kHalo, b + kHalo);
     int64_t first = a - kHalo;  // position of h's column 0
     for (size_t k = 0; k < head_out_.size(); ++k) {
       const bool last = k + 1 == head_out_.size();
       h = k == 0 && !head_out0_.empty() ? head_out0_.forward(h, true)
-                                        : conv1d_valid(h, head_out_[k], !last);
+                                        : conv1d_padded(h, head_out_[k], 0, !last);
       first += head_out_[k].padding;
-      const int64_t len = h.size(2);
-      if (!last && first < 0) h.narrow(2, 0, -first).zero_();
-      if (!last && first + len > f) h.narrow(2, f - first, first + len - f).zero_();
+      if (!last) zero_outside(h, first, f);
     }
     out.narrow(1, a, b - a).copy_(torch::sigmoid(h.reshape({1, b - a})));
   }
