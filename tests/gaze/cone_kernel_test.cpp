@@ -31,15 +31,21 @@ void add_grid(TexturedMesh& m, int n, float h, float z) {
   m.face_materials.assign(m.faces.size() / 3, kNone);
 }
 
-struct KernelRig {
+// A mesh with its Embree scene and face geometry.
+struct SceneRig {
   TexturedMesh mesh;
   RaycastDevice device;
   std::unique_ptr<RaycastScene> scene;
   FaceGeometry geo;
-  std::unique_ptr<ConeKernel> kernel;
-  explicit KernelRig(TexturedMesh m, const ConeKernelOptions& opt = {}) : mesh(std::move(m)) {
+  explicit SceneRig(TexturedMesh m) : mesh(std::move(m)) {
     scene = std::make_unique<RaycastScene>(device, mesh);
     geo = compute_face_geometry(mesh.positions, mesh.faces);
+  }
+};
+
+struct KernelRig : SceneRig {
+  std::unique_ptr<ConeKernel> kernel;
+  explicit KernelRig(TexturedMesh m, const ConeKernelOptions& opt = {}) : SceneRig(std::move(m)) {
     kernel = std::make_unique<ConeKernel>(*scene, geo.centers, geo.normals, opt);
   }
   Eigen::Vector3f center(int32_t f) const {
@@ -193,16 +199,14 @@ TEST(ConeKernel, FrontQueryEqualsABruteForceLoopAndCullsBackFacingSubtrees) {
 
 // A sphere behind a small occluder whose shadow sweeps across the cone as the eye walks: 60
 // samples of one fixation, 4 mm apart (0.0114 units at 0.35 m per unit), as at 120 Hz.
-struct SweepRig {
-  TexturedMesh mesh;
-  RaycastDevice device;
-  std::unique_ptr<RaycastScene> scene;
-  FaceGeometry geo;
+struct SweepRig : SceneRig {
   std::vector<KernelSample> samples;
-  SweepRig() : mesh(test::icosphere(4)) {
-    add_grid(mesh, 4, 0.05f, 1.6f);  // its shadow is narrower than the cone
-    scene = std::make_unique<RaycastScene>(device, mesh);
-    geo = compute_face_geometry(mesh.positions, mesh.faces);
+  static TexturedMesh sphere_and_occluder() {
+    TexturedMesh m = test::icosphere(4);
+    add_grid(m, 4, 0.05f, 1.6f);  // its shadow is narrower than the cone
+    return m;
+  }
+  SweepRig() : SceneRig(sphere_and_occluder()) {
     for (int i = 0; i < 60; ++i) {
       KernelSample s;
       s.eye = Eigen::Vector3f(-0.35f + 0.0114f * i, 0.05f, 4.0f);
