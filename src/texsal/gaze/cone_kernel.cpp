@@ -148,17 +148,20 @@ void ConeKernel::query(const Eigen::Vector3f& eye, const Eigen::Vector3f& dir,
                           [&](int32_t k, int32_t, float th2) { visit(k, th2 * inv2s2_); });
 }
 
+Ray ConeKernel::visibility_ray(const Eigen::Vector3f& eye, int32_t k) const {
+  Ray r;
+  r.origin = eye;
+  r.dir = tree_.point(k) - eye;
+  r.tnear = 0.f;
+  r.tfar = 1.f - 1e-4f;  // stop just short of the centre: the face itself does not block
+  return r;
+}
+
 void ConeKernel::test_slots(const Eigen::Vector3f& eye, VisibilityTable& t, ConeScratch& s) const {
   const int64_t n = static_cast<int64_t>(s.slots.size());
   if (n == 0) return;
   s.rays.resize(n);
-  for (int64_t j = 0; j < n; ++j) {
-    Ray& r = s.rays[j];
-    r.origin = eye;
-    r.dir = tree_.point(s.slots[j]) - eye;
-    r.tnear = 0.f;
-    r.tfar = 1.f - 1e-4f;  // stop just short of the centre: the face itself does not block
-  }
+  for (int64_t j = 0; j < n; ++j) s.rays[j] = visibility_ray(eye, s.slots[j]);
   s.occluded.resize(n);
   // Rays from one eye to nearby centres, yet Embree's incoherent mode is faster here (measured
   // 1.5x over the coherent flag on the dataset-sized sphere).
@@ -259,8 +262,7 @@ int64_t ConeKernel::accumulate_fixation(const KernelSample* smp, int64_t n, doub
     s.expo.clear();
     s.cand_begin.assign(1, 0);
     s.slots.clear();
-    std::vector<int32_t>& at_end = s.ray_index;  // the union, to test from b's eye
-    at_end.clear();
+    s.end_slots.clear();
     if (b > a) s.end.clear(nf);
     for (int64_t i = a; i <= last; ++i) {
       const Eigen::Vector3f dir = smp[i].dir.normalized();
@@ -274,7 +276,7 @@ int64_t ConeKernel::accumulate_fixation(const KernelSample* smp, int64_t n, doub
         }
         if (b > a && !s.end.has(k)) {
           s.end.stamp[k] = s.end.generation;
-          at_end.push_back(k);
+          s.end_slots.push_back(k);
         }
       });
       s.cand_begin.push_back(static_cast<int64_t>(s.cand.size()));
@@ -282,7 +284,7 @@ int64_t ConeKernel::accumulate_fixation(const KernelSample* smp, int64_t n, doub
     s.candidates += static_cast<int64_t>(s.cand.size());
     test_slots(ea, s.start, s);
     if (b > a) {
-      s.slots.swap(at_end);
+      s.slots.swap(s.end_slots);
       test_slots(smp[b].eye, s.end, s);
     }
     for (int64_t i = a; i <= last; ++i) {
@@ -300,12 +302,7 @@ int64_t ConeKernel::accumulate_fixation(const KernelSample* smp, int64_t n, doub
           s.state[j] = vs ? 0 : 1;
           continue;
         }
-        Ray r;  // the ends disagree: test this sample
-        r.origin = eye;
-        r.dir = tree_.point(k) - eye;
-        r.tnear = 0.f;
-        r.tfar = 1.f - 1e-4f;
-        s.rays.push_back(r);
+        s.rays.push_back(visibility_ray(eye, k));  // the ends disagree: test this sample
         s.ray_index.push_back(static_cast<int32_t>(j));
       }
       const int64_t nr = static_cast<int64_t>(s.rays.size());

@@ -129,6 +129,7 @@ struct ConeScratch {
   std::vector<float> expo;          ///< per candidate: theta^2 / (2 sigma^2)
   std::vector<int64_t> cand_begin;  ///< per sample of the bracket: offset into cand (+ end)
   std::vector<int32_t> slots;       ///< slots to test from one eye
+  std::vector<int32_t> end_slots;   ///< a bracket's candidate union, to test from its last eye
   std::vector<uint8_t> state;       ///< per candidate of one sample: 0 visible, 1 blocked
   std::vector<Ray> rays;
   std::vector<int32_t> ray_index;  ///< per ray: index of its candidate
@@ -165,6 +166,8 @@ class ConeKernel {
  private:
   /// Tests s.slots[..] from `eye` into table t (occlusion rays to the face centres).
   void test_slots(const Eigen::Vector3f& eye, VisibilityTable& t, ConeScratch& s) const;
+  /// The occlusion ray from `eye` to the centre of tree slot `k`.
+  Ray visibility_ray(const Eigen::Vector3f& eye, int32_t k) const;
   /// Adds dt * exp(-expo[i]) for the candidates cand[0..nc) of one sample whose blocked[i] is 0
   /// (all when blocked is null). Returns the number of faces weighted.
   int64_t add_weights(double dt, const int32_t* cand, const float* expo, int64_t nc,
