@@ -44,17 +44,6 @@ void run_network_binary(const char* command) {
 
 int main(int argc, char** argv) {
   texsal::cli::g_argv = argv;
-#ifdef TEXSAL_NN_EXECUTABLE
-  // train is all network: hand it over before parsing, so that its --help is the real one.
-  if (argc > 1 && std::strcmp(argv[1], "train") == 0) {
-    try {
-      texsal::cli::run_network_binary("train");
-    } catch (const texsal::Error& e) {
-      std::fprintf(stderr, "texsal: error: %s\n", e.what());
-      return 1;
-    }
-  }
-#endif
   CLI::App app{"texsal: visual saliency on textured 3D meshes"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "texsal 0.1.0");
@@ -63,6 +52,10 @@ int main(int argc, char** argv) {
                    [](const auto& a, const auto& b) { return a.order < b.order; });
   for (const auto& c : commands) c.factory(app);
   try {
+#ifdef TEXSAL_NN_EXECUTABLE
+    // train is all network: hand it over before parsing, so that its --help is the real one.
+    if (argc > 1 && std::strcmp(argv[1], "train") == 0) texsal::cli::run_network_binary("train");
+#endif
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
