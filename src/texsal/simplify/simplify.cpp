@@ -3,7 +3,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <cassert>
 #include <cmath>
 #include <cstdint>
@@ -15,6 +14,7 @@
 
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/weld.h"
+#include "texsal/raycast/parallel.h"
 #include "texsal/simplify/quadric.h"
 
 namespace texsal {
@@ -246,25 +246,6 @@ struct Scratch {
   uint32_t next_stamp() { return next_stamps(1); }
 };
 
-/// Calls fn(begin, end, thread) on chunks of `grain` items of [0, n), handed out dynamically to
-/// `threads` threads (the caller is thread 0). Callers make the result independent of which
-/// thread ran which chunk. fn must not throw (it only evaluates; allocation failure aborts).
-template <typename Fn>
-void parallel_chunks(int64_t n, int threads, int64_t grain, Fn&& fn) {
-  if (threads <= 1 || n <= grain) {
-    if (n > 0) fn(int64_t{0}, n, 0);
-    return;
-  }
-  std::atomic<int64_t> next{0};
-  auto worker = [&](int t) {
-    for (int64_t b; (b = next.fetch_add(grain)) < n;) fn(b, std::min(n, b + grain), t);
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker, t);
-  worker(0);
-  for (auto& th : pool) th.join();
-}
-
 /// Stable insertion sort by cost (first): at most three placements, no temporary buffer.
 template <typename V>
 void sort_by_cost(V* v) {
@@ -285,9 +266,7 @@ class Simplifier {
   Simplifier(const TexturedMesh& mesh, const SimplifyOptions& options, SimplifyResult* result,
              double guard_cap = std::numeric_limits<double>::infinity())
       : mesh_(mesh), opt_(options), result_(result), guard_cap_(guard_cap) {
-    threads_ = options.threads > 0
-                   ? options.threads
-                   : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    threads_ = resolve_threads(options.threads);
   }
 
   void run(int64_t target);
