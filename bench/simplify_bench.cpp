@@ -20,7 +20,10 @@
 // With a fourth argument `classical`, the saliency is instead the training-free predictor's
 // (saliency/classical.h, SaliencyMethod::kClassical).
 //
-//   build/bench/simplify_bench [runs=3] [samples=100000] [strength=24] [blob|classical]
+// A fifth argument sets the blob's width (sigma, a fraction of the bounding-box diagonal;
+// default 0.2): the narrower the map, the more weighting can gain (docs/simplify.md).
+//
+//   build/bench/simplify_bench [runs=3] [samples=100000] [strength=24] [blob|classical] [sigma]
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -54,6 +57,8 @@ Eigen::Vector3d centroid(const TexturedMesh& m, int32_t f) {
          3.0;
 }
 
+double g_blob_sigma = 0.2;  // the blob's width, a fraction of the bounding-box diagonal
+
 std::vector<float> blob_saliency(const TexturedMesh& m) {
   const int32_t nf = m.num_faces();
   const Topology topo = build_topology(m);
@@ -80,7 +85,7 @@ std::vector<float> blob_saliency(const TexturedMesh& m) {
     }
   }
   const auto box = bounding_box(m);
-  const double sigma = 0.2 * (box.second - box.first).norm();
+  const double sigma = g_blob_sigma * (box.second - box.first).norm();
   std::vector<float> s(nf);
   for (int32_t f = 0; f < nf; ++f) {
     const double dist = std::isfinite(d[f]) ? d[f] : (centroid(m, f) - centroid(m, seed)).norm();
@@ -91,8 +96,8 @@ std::vector<float> blob_saliency(const TexturedMesh& m) {
 
 // The best sal-RMS ratio any density redistribution can reach at equal face count, in a model:
 // uniform curvature, squared distance ~ h^4 for local edge length h, budget sum A h^-2 fixed,
-// plain = uniform h0. Minimising sum A s h^4 gives h ~ s^(-1/6) (which quadric weights w ~ s
-// produce: the greedy equalises w h^6), ratio^2 = (sum A s^(1/3))^3 / (sum A s (sum A)^2).
+// plain = uniform h0. Minimising sum A s h^4 gives h ~ s^(-1/6) (the best any weighting can
+// do, whatever its form), ratio^2 = (sum A s^(1/3))^3 / (sum A s (sum A)^2).
 // `hmax` > 0 also caps h <= hmax h0 (Hausdorff ~ h^2: hmax = sqrt(1.3) for <= 1.3x).
 double model_bound(const TexturedMesh& m, const std::vector<float>& sal, double hmax) {
   std::vector<double> area(m.num_faces()), s(m.num_faces());
@@ -303,6 +308,7 @@ int main(int argc, char** argv) {
   const int64_t samples = argc > 2 ? std::atoll(argv[2]) : 100000;
   if (argc > 3) g_strength = std::atof(argv[3]);
   g_classical = argc > 4 && std::string(argv[4]) == "classical";
+  if (argc > 5) g_blob_sigma = std::atof(argv[5]);
   std::printf(
       "simplify_bench: median of %d runs, %u hardware threads (texsal simplify uses them all: "
       "SimplifyOptions::threads = 0), %lld quality samples per direction\n",

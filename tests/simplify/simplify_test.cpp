@@ -255,6 +255,25 @@ TEST(SimplifyTest, CubeWithoutUvsStaysACubeAtItsMinimum) {
   EXPECT_TRUE(t.is_closed_manifold());
 }
 
+TEST(SimplifyTest, CostIsAMeanSquaredDistanceSoNoSmallFeatureGoesCheaply) {
+  // A collapse's cost is the quadric error over the area it gathered. With the error integrated
+  // over area (the cost before), collapses among small faces were nearly free whatever their
+  // offset: GlassVaseFlowers at 8,000 faces ended 1.84e-3 diagonals off at worst, against
+  // meshoptimizer's 1.05e-3 (bench/simplify_bench.cpp, 20K samples as here).
+  const TexturedMesh in =
+      load_mesh(test::shared_mesh("gltf-sample-assets/GlassVaseFlowers/GlassVaseFlowers.glb"));
+  SimplifyOptions opt;
+  opt.target_faces = 8000;
+  const SimplifyResult r = simplify(in, opt);
+  ASSERT_EQ(r.mesh.num_faces(), 8000) << r.message;
+  QualityOptions qo;
+  qo.samples = 20000;
+  const QualityReport q = measure_quality(in, r.mesh, {}, qo);
+  EXPECT_LT(q.hausdorff, 1.2e-3);  // 0.86e-3 now
+  // And the texture colour error below meshoptimizer's 0.0042 (it was 0.0047; 0.0038 now).
+  EXPECT_LT(q.color_rms, 0.0042);
+}
+
 TEST(SimplifyTest, ValenceThreeVertexInsideATriangleGoes) {
   // A triangle split at an inner point: its corners are locked (open boundary) and the inner
   // vertex has valence 3, so its collapse turns its last face into the whole triangle (no face

@@ -60,16 +60,16 @@ struct SimplifyOptions {
   /// the area-weighted mean s_v of its faces, and the importance weight
   ///   w_v = 1 + strength * s_v,
   /// which multiplies every quadric the vertex gathers (so collapses there cost w_v times more,
-  /// continuously; no threshold). A collapse's quadric cost on a curved surface grows as
-  /// area x distance^2 ~ h^6 for edge length h, and the greedy order equalises w h^6: edges
-  /// come out w^(1/6) times shorter, faces w^(1/3) times denser (25: 1.7x, 2.9x). Weights
-  /// proportional to s are what minimise the saliency-weighted squared error for a given face
-  /// count (density ~ (s curvature^2)^(1/3)); the 1 keeps non-salient parts from being emptied.
-  /// Default 24: of 12, 24 and 48 (and 96 with a Hausdorff guard) none meets the goal
-  /// (saliency-weighted RMS <= 0.7x plain and Hausdorff <= 1.3x plain, at equal face count) on
-  /// clearly more rows of bench/simplify_bench.cpp; 24 has the mean sal-RMS ratio under 0.7x.
-  /// That goal is out of reach on most shared meshes for a map as spread out as the bench's (the
-  /// bench prints a density-model bound per mesh; docs/simplify.md).
+  /// continuously; no threshold). A collapse's cost is a mean squared distance (the quadric
+  /// error over the area it gathered), ~ h^4 for edge length h on a curved surface, and the
+  /// greedy order evens out w h^4: edges come out w^(1/4) times shorter, faces w^(1/2) times
+  /// denser (25: 2.2x, 5x); the 1 keeps non-salient parts from being emptied.
+  /// Default 24, the one strength of 8, 12 and 24 whose mean sal-RMS ratio on the bench stays
+  /// under 0.7x. The joint goal (saliency-weighted RMS <= 0.7x plain with Hausdorff
+  /// <= 1.3x plain, at equal face count) holds on 5-6 of the 22 rows of
+  /// bench/simplify_bench.cpp for any of them, and for s^(2/3) instead of s: for a map as spread
+  /// out as the bench's it is out of reach on most shared meshes (the bench prints a
+  /// density-model bound per mesh; docs/simplify.md). For a narrower map it holds on most rows.
   std::vector<float> saliency;
   double strength = kDefaultSaliencyStrength;
   /// Weight of UV against position in the quadric, with positions measured in bounding-box
@@ -84,11 +84,10 @@ struct SimplifyOptions {
   /// Hausdorff guard (with saliency only; 0, the default, turns it off): a plain run to the same
   /// target first (the probe) gives its largest collapse cost c0; the weighted run then takes a
   /// collapse whose unweighted cost (its cost over the merged wedges' area-weighted importance)
-  /// exceeds hausdorff_guard x c0 only once no collapse under that bound is left. Costs are area x
-  /// squared distance, so 1.69 = 1.3^2 aims at a Hausdorff distance ~1.3x the plain one at most.
-  /// Measured (docs/simplify.md): with 1.69, Hausdorff <= 1.3x plain on 20 of 22 bench rows
-  /// instead of 15, but sal-RMS <= 0.7x on 5 instead of 11: it trades the weighting's gain for
-  /// a bounded worst case. Costs one extra plain run (~1.8x the time).
+  /// exceeds hausdorff_guard x c0 only once no collapse under that bound is left. Costs are mean
+  /// squared distances, so 1.69 = 1.3^2 aims at a Hausdorff distance of at most ~1.3x the plain
+  /// one. It trades the weighting's gain for a bounded worst case (docs/simplify.md) and costs
+  /// one extra plain run (~1.8x the time).
   double hausdorff_guard = kDefaultHausdorffGuard;
   /// Threads for the parallel parts (classification beside the face quadrics; evaluating every
   /// edge when the queue is filled); 0: the hardware's. The collapses themselves run in order on
@@ -126,7 +125,7 @@ struct SimplifyResult {
   /// Faces that repeat another face reversed (a double-sided sheet): simplified as a second
   /// layer of their own (see simplify.cpp), so they do not count as non-manifold.
   int64_t back_to_back_faces = 0;
-  double max_cost = 0.0;   ///< largest quadric cost taken (diagonal^2 units)
+  double max_cost = 0.0;   ///< largest cost taken: a mean squared distance, diagonal^2 units
   double guard_cap = 0.0;  ///< the Hausdorff guard's bound on unweighted cost (0: no guard)
   /// When the target is not reached: what is left and why no collapse is (zeros otherwise).
   struct StopDetail {
