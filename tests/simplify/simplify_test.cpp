@@ -317,6 +317,10 @@ TEST(SimplifyTest, SameResultForAnyThreadCount) {
     opt.threads = 1;
     const SimplifyResult one = simplify(in, opt);
     ASSERT_EQ(one.mesh.num_faces(), 1500);
+    // The output carries the input's images (copied beside the collapses with 2+ threads).
+    ASSERT_EQ(one.mesh.images.size(), in.images.size());
+    ASSERT_FALSE(in.images.empty());
+    EXPECT_EQ(one.mesh.images[0].pixels, in.images[0].pixels);
     for (int threads : {2, 3, 8}) {
       opt.threads = threads;
       const SimplifyResult r = simplify(in, opt);
@@ -327,6 +331,9 @@ TEST(SimplifyTest, SameResultForAnyThreadCount) {
       EXPECT_EQ(r.provenance, one.provenance) << threads;
       EXPECT_EQ(r.saliency, one.saliency) << threads;
       EXPECT_EQ(r.max_cost, one.max_cost) << threads;
+      ASSERT_EQ(r.mesh.images.size(), in.images.size()) << threads;
+      EXPECT_EQ(r.mesh.images[0].pixels, in.images[0].pixels) << threads;
+      EXPECT_EQ(r.mesh.images[0].encoded, in.images[0].encoded) << threads;
     }
   }
 }

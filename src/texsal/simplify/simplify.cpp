@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <numeric>
 #include <thread>
 #include <utility>
@@ -1223,8 +1224,7 @@ void Simplifier::explain_stop(std::vector<int32_t>* nb) {
 
 void Simplifier::output(int64_t target) {
   TexturedMesh& out = result_->mesh;
-  out.materials = mesh_.materials;
-  out.images = mesh_.images;
+  out.materials = mesh_.materials;  // the images are simplify()'s to copy
   out.source_path = mesh_.source_path;
   const int32_t nf = mesh_.num_faces();
   std::vector<int32_t> vmap(p_.size(), kNone), tmap(wedges_.size(), kNone);
@@ -1354,8 +1354,35 @@ SimplifyResult simplify(const TexturedMesh& mesh, const SimplifyOptions& options
     cap = options.hausdorff_guard * probe.max_cost;
     result.guard_cap = cap;
   }
-  Simplifier s(mesh, options, &result, cap);
-  s.run(target);
+  // The output's copy of the images (tens of MB for some assets, most of it fresh memory) needs
+  // nothing from the run: with a second thread it is made beside the collapses, which run on one.
+  std::vector<Image> images;
+  std::exception_ptr copy_error;
+  std::thread copier;
+  if (resolve_threads(options.threads) > 1 && !mesh.images.empty()) {
+    copier = std::thread([&] {
+      try {
+        images = mesh.images;
+      } catch (...) {
+        copy_error = std::current_exception();
+      }
+    });
+  } else {
+    images = mesh.images;
+  }
+  struct Join {  // joined on every way out, a throwing run included
+    std::thread& t;
+    ~Join() {
+      if (t.joinable()) t.join();
+    }
+  };
+  {
+    Join join{copier};
+    Simplifier s(mesh, options, &result, cap);
+    s.run(target);
+  }
+  if (copy_error) std::rethrow_exception(copy_error);
+  result.mesh.images = std::move(images);
   if (target >= nf) {
     result.stop_reason = StopReason::kNothingToDo;
     result.message = "the target of " + std::to_string(target) +
