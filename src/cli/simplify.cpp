@@ -1,6 +1,7 @@
 // texsal simplify MESH --faces N | --ratio R [--saliency S.csv | --predict[=METHOD]] [--strength W]
 //                [--hausdorff-guard G] [--threads T] -o OUT
 //                [--report R.json] [--provenance P.csv] [--saliency-out S_OUT.csv]
+//                [--picture P.png]
 // Saliency-guided quadric simplification that keeps UV seams and materials (simplify/simplify.h).
 // Everything is computed before anything is written, and each file is written atomically.
 #include <chrono>
@@ -9,6 +10,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/mesh_picture.h"
 #include "texsal/mesh/atomic_file.h"
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/mesh_io.h"
@@ -37,6 +39,7 @@ struct SimplifyArgs {
   std::string report;
   std::string provenance;
   std::string saliency_out;
+  std::string picture;
   int64_t report_samples = 100000;
 };
 
@@ -65,6 +68,9 @@ void run_simplify(const SimplifyArgs& a) {
   const std::string ext = file_extension(a.output);
   if (ext != ".obj" && ext != ".glb" && ext != ".gltf") {
     throw InvalidInputError(a.output + ": write the simplified mesh as .obj (with .mtl) or .glb");
+  }
+  if (!a.picture.empty() && file_extension(a.picture) != ".png") {
+    throw InvalidInputError(a.picture + ": --picture writes a .png");
   }
   if ((a.faces < 0) == (a.ratio < 0)) {
     throw InvalidInputError("simplify: give exactly one of --faces N or --ratio R");
@@ -155,6 +161,18 @@ void run_simplify(const SimplifyArgs& a) {
     j["quality"] = quality_json(q, !opt.saliency.empty());
     report_text = j.dump(2) + "\n";
   }
+  std::vector<uint8_t> picture_png;
+  if (!a.picture.empty()) {
+    // Input, its saliency (if any) and the output, from one view.
+    std::vector<PicturePanel> panels = {{&mesh, std::to_string(mesh.num_faces()) + " faces"}};
+    if (!opt.saliency.empty()) panels.push_back({&mesh, "saliency", &opt.saliency});
+    panels.push_back(
+        {&res.mesh,
+         std::to_string(res.mesh.num_faces()) + " faces" +
+             (opt.saliency.empty() ? ""
+                                   : ", strength " + std::to_string(std::lround(opt.strength)))});
+    picture_png = picture_side_by_side(panels, 512).encode_png();
+  }
   std::string prov_text;
   for (int32_t f : res.provenance) prov_text += std::to_string(f) + "\n";
 
@@ -175,9 +193,14 @@ void run_simplify(const SimplifyArgs& a) {
     ensure_parent_directory(a.report);
     write_file_atomic(a.report, report_text);
   }
-  std::printf("%s: %s in %.3f s; wrote %s%s%s\n", a.mesh.c_str(), res.message.c_str(), seconds,
+  if (!a.picture.empty()) {
+    ensure_parent_directory(a.picture);
+    write_file_atomic(a.picture, picture_png.data(), picture_png.size());
+  }
+  std::printf("%s: %s in %.3f s; wrote %s%s%s%s\n", a.mesh.c_str(), res.message.c_str(), seconds,
               a.output.c_str(), sal_out.empty() ? "" : (", " + sal_out).c_str(),
-              a.report.empty() ? "" : (", " + a.report).c_str());
+              a.report.empty() ? "" : (", " + a.report).c_str(),
+              a.picture.empty() ? "" : (", " + a.picture).c_str());
   if (res.nonmanifold_edges > 0) {
     std::printf("note: %lld non-manifold edges: their vertices were kept fixed\n",
                 static_cast<long long>(res.nonmanifold_edges));
@@ -225,6 +248,8 @@ void add_simplify_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--provenance", a->provenance,
                   "CSV of the input face each output face came from (one per line)");
+  cmd->add_option("--picture", a->picture,
+                  "PNG of the input and the output side by side: texture, shading and edges");
   cmd->add_option("--saliency-out", a->saliency_out,
                   "Carried per-face saliency of the output (default: OUT.saliency.csv)");
   cmd->callback([a, cmd]() {

@@ -2,11 +2,14 @@
 // giving one clear line, a non-zero exit and no output file.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
 #include "support/test_helpers.h"
+#include "texsal/mesh/image.h"
 #include "texsal/mesh/mesh_io.h"
 
 namespace texsal {
@@ -64,6 +67,51 @@ TEST(SimplifyCli, WritesMeshReportProvenanceAndCarriedSaliency) {
     EXPECT_GE(std::stod(v), 0.0);
     EXPECT_LE(std::stod(v), 0.99 + 1e-6);
   }
+}
+
+TEST(SimplifyCli, PictureShowsInputSaliencyAndOutputSideBySide) {
+  const std::string dir = test::temp_dir("simplify-cli-picture");
+  const test::RunResult r = test::run_texsal("simplify '" + spot() + "' --faces 800 --predict -o " +
+                                             dir + "/s.obj --picture " + dir + "/cmp.png");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Image png = load_image(dir + "/cmp.png");
+  // Three 512-pixel panels (input, saliency, output) with 12-pixel margins and a caption row.
+  ASSERT_EQ(png.width, 3 * 512 + 4 * 12);
+  ASSERT_EQ(png.height, 512 + 26 + 2 * 12);
+  ASSERT_EQ(png.channels, 3);
+  // Edge pixels are drawn at 0.45 of the shaded colour: the 800-face output has far fewer than
+  // the 5,856-face input. Count pixels much darker than their brightest 4-neighbour per panel.
+  auto dark = [&](int panel) {
+    auto lum = [&](int x, int y) {
+      const uint8_t* p = png.pixel(x, y);
+      return p[0] + p[1] + p[2];
+    };
+    int n = 0;
+    const int x0 = 12 + panel * (512 + 12), y0 = 12 + 26;
+    for (int y = y0 + 1; y < y0 + 511; ++y)
+      for (int x = x0 + 1; x < x0 + 511; ++x) {
+        const int around = std::max({lum(x - 1, y), lum(x + 1, y), lum(x, y - 1), lum(x, y + 1)});
+        n += 10 * lum(x, y) < 7 * around;
+      }
+    return n;
+  };
+  const int input_dark = dark(0), output_dark = dark(2);
+  EXPECT_GT(input_dark, 2 * output_dark) << input_dark << " vs " << output_dark;
+  EXPECT_GT(output_dark, 1000);  // the output is drawn, not blank
+  // The saliency panel is a heat map: its pixels are coloured, not the texture's greys.
+  int coloured = 0;
+  for (int y = 12 + 26; y < 12 + 26 + 512; ++y)
+    for (int x = 12 + 524; x < 12 + 524 + 512; ++x) {
+      const uint8_t* p = png.pixel(x, y);
+      coloured += std::max({p[0], p[1], p[2]}) - std::min({p[0], p[1], p[2]}) > 60;
+    }
+  EXPECT_GT(coloured, 20000);
+  // Not a PNG name: one line, nothing written.
+  const test::RunResult bad = test::run_texsal("simplify '" + spot() + "' --faces 800 -o " + dir +
+                                               "/t.obj --picture " + dir + "/cmp.jpg");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("--picture writes a .png"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/t.obj"));
 }
 
 TEST(SimplifyCli, ThreadsFlagGivesTheSameMesh) {
