@@ -50,4 +50,19 @@ void parallel_chunks(int64_t n, int threads, int64_t grain, Fn&& fn) {
     if (e) std::rethrow_exception(e);
 }
 
+/// Runs a() and b(), independent tasks, on two threads when `threads` > 1 (else a, then b),
+/// through parallel_chunks: the first exception is rethrown after both threads finish.
+template <typename A, typename B>
+void parallel_invoke(int threads, A&& a, B&& b) {
+  parallel_chunks(2, std::min(threads, 2), 1, [&](int64_t begin, int64_t end, int) {
+    for (int64_t i = begin; i < end; ++i) {
+      if (i == 0) {
+        a();
+      } else {
+        b();
+      }
+    }
+  });
+}
+
 }  // namespace texsal

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
-#include <thread>
 
 #include "texsal/mesh/error.h"
+#include "texsal/raycast/parallel.h"
 #include "texsal/simplify/bvh.h"
 #include "texsal/texture/sampling.h"
 
@@ -67,17 +67,12 @@ Eigen::Vector3f color_at(const TexturedMesh& m, int32_t f, const Eigen::Vector3d
   return sample_material(m, *mat, uv, Filter::kBilinear).head<3>();
 }
 
-// Runs fn(i) for i in [0, n) on the hardware threads.
+// Runs fn(i) for i in [0, n) on the hardware threads (at most 8).
 template <typename Fn>
 void parallel_for(int64_t n, Fn fn) {
-  const int threads = std::max(1u, std::min(8u, std::thread::hardware_concurrency()));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) {
-    pool.emplace_back([=, &fn] {
-      for (int64_t i = t; i < n; i += threads) fn(i);
-    });
-  }
-  for (auto& th : pool) th.join();
+  parallel_chunks(n, std::min(8, resolve_threads(0)), 256, [&](int64_t b, int64_t e, int) {
+    for (int64_t i = b; i < e; ++i) fn(i);
+  });
 }
 
 }  // namespace

@@ -8,9 +8,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <exception>
 #include <numeric>
-#include <thread>
 #include <utility>
 
 #include "texsal/mesh/error.h"
@@ -766,15 +764,13 @@ void Simplifier::build_edge_quadrics() {
 double Simplifier::segment_cost(int32_t r, int32_t s, double t, bool endpoint,
                                 const Scratch& sc) const {
   const Eigen::Vector3d p = (1 - t) * p_[r] + t * p_[s];
-  double cost = 0.0;
+  double cost = 0.0, area = 0.0;
   for (const auto& [wr, ws] : sc.merge) {
     const Vector5d x = x5(p, (1 - t) * wedges_[wr].uv + t * wedges_[ws].uv);
     cost += wq_[wr].evaluate(x);
     if (!endpoint) cost += wq_[ws].evaluate(x);
+    area += endpoint ? wedge_area_[wr] : wedge_area_[wr] + wedge_area_[ws];
   }
-  double area = 0.0;
-  for (const auto& [wr, ws] : sc.merge)
-    area += wedge_area_[wr] + (endpoint ? 0.0 : wedge_area_[ws]);
   if (!endpoint) {
     for (int32_t ws : sc.d) {
       bool merged = false;
@@ -1129,14 +1125,8 @@ void Simplifier::fill_queue() {
 constexpr int kMaxPasses = 16;  // queue rebuilds; later passes rarely find more than a few
 void Simplifier::run(int64_t target) {
   setup();
-  if (threads_ > 1) {
-    std::thread other([this] { classify(); });
-    build_quadrics();
-    other.join();
-  } else {
-    classify();
-    build_quadrics();
-  }
+  parallel_invoke(
+      threads_, [this] { classify(); }, [this] { build_quadrics(); });
   build_edge_quadrics();
   Collapse c;
   std::vector<int32_t> nb;
@@ -1357,31 +1347,13 @@ SimplifyResult simplify(const TexturedMesh& mesh, const SimplifyOptions& options
   // The output's copy of the images (tens of MB for some assets, most of it fresh memory) needs
   // nothing from the run: with a second thread it is made beside the collapses, which run on one.
   std::vector<Image> images;
-  std::exception_ptr copy_error;
-  std::thread copier;
-  if (resolve_threads(options.threads) > 1 && !mesh.images.empty()) {
-    copier = std::thread([&] {
-      try {
-        images = mesh.images;
-      } catch (...) {
-        copy_error = std::current_exception();
-      }
-    });
-  } else {
-    images = mesh.images;
-  }
-  struct Join {  // joined on every way out, a throwing run included
-    std::thread& t;
-    ~Join() {
-      if (t.joinable()) t.join();
-    }
-  };
-  {
-    Join join{copier};
-    Simplifier s(mesh, options, &result, cap);
-    s.run(target);
-  }
-  if (copy_error) std::rethrow_exception(copy_error);
+  parallel_invoke(
+      mesh.images.empty() ? 1 : resolve_threads(options.threads),
+      [&] {
+        Simplifier s(mesh, options, &result, cap);
+        s.run(target);
+      },
+      [&] { images = mesh.images; });
   result.mesh.images = std::move(images);
   if (target >= nf) {
     result.stop_reason = StopReason::kNothingToDo;
