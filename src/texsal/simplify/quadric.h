@@ -78,12 +78,6 @@ struct AttributeQuadric {
     for (int i = 0; i < 5; ++i) b[i] += s * o.b[i];
     c += s * o.c;
   }
-  AttributeQuadric& operator*=(double s) {
-    for (double& v : a) v *= s;
-    for (double& v : b) v *= s;
-    c *= s;
-    return *this;
-  }
 
   /// Q(x), clamped at 0 (it is a sum of squares; rounding can make it slightly negative).
   double evaluate(const Vector5d& x) const {
