@@ -76,7 +76,12 @@ inline void draw_mesh(Canvas& cv, const TexturedMesh& mesh, const OrthoView& v, 
       const Eigen::Vector3d& b = s[(c + 2) % 3];
       height[c] = std::abs(area2) / std::max(1e-12, std::hypot(b.x() - a.x(), b.y() - a.y()));
     }
-    const Material* mat = mesh.face_material(f);
+    const Material* mat = face_values != nullptr ? nullptr : mesh.face_material(f);
+    Eigen::Vector3f flat(0.8f, 0.8f, 0.8f);  // the face's colour unless its texture is sampled
+    if (face_values != nullptr) {
+      const auto c = colormap_rgb(Colormap::kTurbo, vmax > 0 ? (*face_values)[f] / vmax : 0.f);
+      flat = Eigen::Vector3f(c[0], c[1], c[2]) / 255.f;
+    }
     const int xmin =
         std::max(0, static_cast<int>(std::floor(std::min({s[0].x(), s[1].x(), s[2].x()}))));
     const int xmax =
@@ -99,11 +104,8 @@ inline void draw_mesh(Canvas& cv, const TexturedMesh& mesh, const OrthoView& v, 
         float& dz = depth[static_cast<size_t>(y) * size + x];
         if (!(z > dz)) continue;
         dz = z;
-        Eigen::Vector3f rgb(0.8f, 0.8f, 0.8f);
-        if (face_values != nullptr) {
-          const auto c = colormap_rgb(Colormap::kTurbo, vmax > 0 ? (*face_values)[f] / vmax : 0.f);
-          rgb = Eigen::Vector3f(c[0], c[1], c[2]) / 255.f;
-        } else if (mat != nullptr) {
+        Eigen::Vector3f rgb = flat;
+        if (mat != nullptr) {
           Eigen::Vector2f uv = Eigen::Vector2f::Zero();
           for (int c = 0; c < 3; ++c) uv += static_cast<float>(b[c]) * mesh.corner_uv(f, c);
           rgb = sample_material(mesh, *mat, uv, Filter::kBilinear).head<3>();
