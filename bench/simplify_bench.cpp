@@ -23,7 +23,10 @@
 // A fifth argument sets the blob's width (sigma, a fraction of the bounding-box diagonal;
 // default 0.2): the narrower the map, the more weighting can gain (docs/simplify.md).
 //
+// A sixth sets SimplifyOptions::parts (default 4; 1: one global greedy order, no first phase).
+//
 //   build/bench/simplify_bench [runs=3] [samples=100000] [strength=24] [blob|classical] [sigma]
+//                              [parts=4]
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -224,6 +227,7 @@ double median(std::vector<double> v) {
 }
 
 double g_strength = kDefaultSaliencyStrength;
+int g_parts = kDefaultSimplifyParts;
 bool g_classical = false;
 
 void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t samples,
@@ -246,6 +250,7 @@ void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t
     o.target_faces = target;
     if (weighted) o.saliency = sal;
     o.strength = g_strength;
+    o.parts = g_parts;
     SimplifyResult res;
     Row r;
     r.seconds = bench::median_seconds(runs, [&] { res = simplify(mesh, o); });
@@ -309,15 +314,17 @@ int main(int argc, char** argv) {
   if (argc > 3) g_strength = std::atof(argv[3]);
   g_classical = argc > 4 && std::string(argv[4]) == "classical";
   if (argc > 5) g_blob_sigma = std::atof(argv[5]);
+  if (argc > 6) g_parts = std::atoi(argv[6]);
   std::printf(
       "simplify_bench: median of %d runs, %u hardware threads (texsal simplify uses them all: "
       "SimplifyOptions::threads = 0), %lld quality samples per direction\n",
       runs, std::thread::hardware_concurrency(), static_cast<long long>(samples));
-  std::printf("saliency: %s; texsal strength %.1f\n\n",
-              g_classical ? "predict_classical (classical)"
-                          : "synthetic geodesic Gaussian blob (sigma 0.2 diag) around the "
-                            "highest face",
-              g_strength);
+  char blob[96];
+  std::snprintf(blob, sizeof blob,
+                "synthetic geodesic Gaussian blob (sigma %.2f diag) around the highest face",
+                g_blob_sigma);
+  std::printf("saliency: %s; texsal strength %.1f, parts %d\n\n",
+              g_classical ? "predict_classical (classical)" : blob, g_strength, g_parts);
   const std::vector<std::string> meshes = {
       "keenan-crane/blub/blub_textured.obj",
       "keenan-crane/bob/bob_tri.obj",

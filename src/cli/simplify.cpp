@@ -1,5 +1,5 @@
 // texsal simplify MESH --faces N | --ratio R [--saliency S.csv | --predict[=METHOD]] [--strength W]
-//                [--hausdorff-guard G] [--threads T] -o OUT
+//                [--hausdorff-guard G] [--parts P] [--threads T] -o OUT
 //                [--report R.json] [--provenance P.csv] [--saliency-out S_OUT.csv]
 //                [--picture P.png]
 // Saliency-guided quadric simplification that keeps UV seams and materials (simplify/simplify.h).
@@ -35,6 +35,7 @@ struct SimplifyArgs {
   double uv_weight = 1.0;
   bool unlock_boundary = false;
   int threads = 0;
+  int parts = kDefaultSimplifyParts;
   std::string output;
   std::string report;
   std::string provenance;
@@ -119,6 +120,7 @@ void run_simplify(const SimplifyArgs& a) {
                             " must be >= 0 (0 = all cores)");
   }
   opt.threads = a.threads;
+  opt.parts = a.parts;
   const auto t0 = std::chrono::steady_clock::now();
   const SimplifyResult res = simplify(mesh, opt);
   const double seconds =
@@ -142,6 +144,7 @@ void run_simplify(const SimplifyArgs& a) {
     j["strength"] = opt.saliency.empty() ? 0.0 : opt.strength;
     j["seconds"] = seconds;
     j["collapses"] = res.collapses;
+    j["part_collapses"] = res.part_collapses;
     j["locked_vertices"] = res.locked_vertices;
     j["nonmanifold_edges"] = res.nonmanifold_edges;
     j["back_to_back_faces"] = res.back_to_back_faces;
@@ -238,6 +241,9 @@ void add_simplify_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--unlock-boundary", a->unlock_boundary,
                 "Let open-boundary vertices slide along the boundary (default: kept fixed)");
+  cmd->add_option("--parts", a->parts,
+                  "Parts whose collapses run on threads first (1 = one global greedy order)")
+      ->capture_default_str();
   cmd->add_option("--threads", a->threads,
                   "Threads (0 = all cores); the result is the same for any count")
       ->capture_default_str();

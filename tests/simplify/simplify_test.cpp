@@ -255,6 +255,39 @@ TEST(SimplifyTest, CubeWithoutUvsStaysACubeAtItsMinimum) {
   EXPECT_TRUE(t.is_closed_manifold());
 }
 
+TEST(SimplifyTest, PartsOnThreadsKeepNearlyTheQualityOfOneGlobalOrder) {
+  // The first phase cuts the mesh into parts that collapse on their own (cut vertices wait for
+  // the last, global phase). On blub at 3,000 faces, against one global greedy order: the same
+  // face count, and distances within a few per cent (bench: 1-2 % on geometric means), for a
+  // power of two and for 7 parts (uneven median cuts).
+  const TexturedMesh in = load_mesh(test::shared_mesh("keenan-crane/blub/blub_textured.obj"));
+  SimplifyOptions opt;
+  opt.target_faces = 3000;
+  opt.parts = 1;
+  const SimplifyResult one = simplify(in, opt);
+  EXPECT_EQ(one.part_collapses, 0);
+  QualityOptions qo;
+  qo.samples = 20000;
+  const QualityReport q1 = measure_quality(in, one.mesh, {}, qo);
+  for (int parts : {2, 4, 7}) {
+    opt.parts = parts;
+    const SimplifyResult r = simplify(in, opt);
+    ASSERT_EQ(r.mesh.num_faces(), 3000) << parts;
+    EXPECT_GT(r.part_collapses, r.collapses * 3 / 4) << parts;  // the reserve is an eighth
+    EXPECT_NE(r.mesh.positions, one.mesh.positions) << parts;   // (another order)
+    const QualityReport q = measure_quality(in, r.mesh, {}, qo);
+    // RMS 0.99-1.00x and colour 0.96-1.00x of one order's; the Hausdorff distance, one worst
+    // point, moves with any change of order: 0.91x, 1.00x and 1.29x for 4, 2 and 7 parts.
+    EXPECT_LT(q.rms, 1.03 * q1.rms) << parts;
+    EXPECT_LT(q.color_rms, 1.03 * q1.color_rms) << parts;
+    EXPECT_LT(q.hausdorff, 1.4 * q1.hausdorff) << parts;
+    // Nothing tears or folds along the cuts: the output is as closed and manifold as the input.
+    const Topology t = build_topology(r.mesh);
+    EXPECT_EQ(t.num_boundary_edges, 0) << parts;
+    EXPECT_EQ(t.num_nonmanifold_edges, 0) << parts;
+  }
+}
+
 TEST(SimplifyTest, CostIsAMeanSquaredDistanceSoNoSmallFeatureGoesCheaply) {
   // A collapse's cost is the quadric error over the area it gathered. With the error integrated
   // over area (the cost before), collapses among small faces were nearly free whatever their
@@ -301,7 +334,8 @@ TEST(SimplifyTest, TetrahedronKeepsItsFourFaces) {
 }
 
 TEST(SimplifyTest, SameResultForAnyThreadCount) {
-  // Threads fill the queue and classify beside the quadrics; the collapses run in one order.
+  // Threads fill the queue, classify beside the quadrics and run the first phase's parts; the
+  // parts, their rounds and the last phase's order are fixed whatever the thread count.
   const TexturedMesh in = load_mesh(test::shared_mesh("keenan-crane/spot/spot_textured.obj"));
   const auto box = bounding_box(in);
   Eigen::Vector3d head = 0.5 * (box.first + box.second);
@@ -317,6 +351,8 @@ TEST(SimplifyTest, SameResultForAnyThreadCount) {
     opt.threads = 1;
     const SimplifyResult one = simplify(in, opt);
     ASSERT_EQ(one.mesh.num_faces(), 1500);
+    // 4,356 faces to go: the first phase runs, and makes most of the collapses.
+    EXPECT_GT(one.part_collapses, one.collapses / 2);
     // The output carries the input's images (copied beside the collapses with 2+ threads).
     ASSERT_EQ(one.mesh.images.size(), in.images.size());
     ASSERT_FALSE(in.images.empty());
@@ -502,6 +538,14 @@ TEST(SimplifyBadInput, EmptyMeshAndBadRatio) {
   SimplifyOptions opt;
   opt.target_ratio = 1.5;
   EXPECT_THROW(simplify(test::cube(), opt), InvalidInputError);
+  opt.target_ratio = 0.5;
+  opt.parts = 0;
+  try {
+    simplify(test::cube(), opt);
+    FAIL() << "no throw";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("0 parts is outside 1 to 64"), std::string::npos);
+  }
 }
 
 TEST(SimplifyBadInput, SaliencyOfTheWrongLength) {

@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <functional>
+#include <limits>
 #include <numeric>
 #include <utility>
 
@@ -136,10 +138,16 @@ struct FanEdge {
 
 /// The faces of each vertex, every list in one pool (no allocation per vertex): list v is
 /// pool_[begin_[v], begin_[v] + size_[v]) with room for cap_[v]. A list that outgrows its room
-/// moves to the pool's end with twice the room (amortised O(1) a face). A list read through
-/// operator[] stays valid until the next push_back() or append().
+/// moves to the pool's end with twice the room (amortised O(1) a face), or, if the append names
+/// an arena, to the arena's next free room: threads that append to lists of their own vertices,
+/// each with its own arena, never reallocate the pool. A list read through operator[] stays
+/// valid until the next push_back() or append().
 class FaceLists {
  public:
+  /// A range of the pool reserved for one thread's moved lists: [next, end) is free.
+  struct Arena {
+    uint32_t next = 0, end = 0;
+  };
   struct List {
     const int32_t *b, *e;
     const int32_t* begin() const { return b; }
@@ -192,8 +200,8 @@ class FaceLists {
     size_[v] = static_cast<uint32_t>(std::remove_if(b, b + size_[v], pred) - b);
   }
   /// Appends list r to list s (keeping both orders) and empties r. If s has no room but r has,
-  /// the two swap their room.
-  void append(int32_t s, int32_t r) {
+  /// the two swap their room. With an arena, the room comes from it (fits() must hold).
+  void append(int32_t s, int32_t r, Arena* arena = nullptr) {
     const uint32_t total = size_[s] + size_[r];
     if (cap_[s] < total && cap_[r] >= total) {
       int32_t* rb = data(r);
@@ -202,20 +210,39 @@ class FaceLists {
       std::swap(begin_[s], begin_[r]);
       std::swap(cap_[s], cap_[r]);
     } else {
-      reserve(s, total);
+      reserve(s, total, arena);
       std::copy(data(r), data(r) + size_[r], data(s) + size_[s]);
     }
     size_[s] = total;
     size_[r] = 0;
   }
+  /// A new arena of n free entries at the pool's end.
+  Arena add_arena(uint32_t n) {
+    const uint32_t at = static_cast<uint32_t>(pool_.size());
+    pool_.resize(pool_.size() + n);
+    return {at, at + n};
+  }
+  /// Whether append(s, r, &arena) finds the room it needs.
+  bool fits(int32_t s, int32_t r, const Arena& arena) const {
+    const uint32_t total = size_[s] + size_[r];
+    return total <= cap_[s] || total <= cap_[r] || room_for(total) <= arena.end - arena.next;
+  }
 
  private:
+  static uint32_t room_for(uint32_t n) { return std::max<uint32_t>(4, 2 * n); }
   int32_t* data(int32_t v) { return pool_.data() + begin_[v]; }
-  void reserve(int32_t v, uint32_t n) {
+  void reserve(int32_t v, uint32_t n, Arena* arena = nullptr) {
     if (n <= cap_[v]) return;
-    const uint32_t cap = std::max<uint32_t>(4, 2 * n);
-    const uint32_t at = static_cast<uint32_t>(pool_.size());
-    pool_.resize(pool_.size() + cap);
+    const uint32_t cap = room_for(n);
+    uint32_t at;
+    if (arena) {
+      assert(cap <= arena->end - arena->next);
+      at = arena->next;
+      arena->next += cap;
+    } else {
+      at = static_cast<uint32_t>(pool_.size());
+      pool_.resize(pool_.size() + cap);
+    }
     std::copy(pool_.begin() + begin_[v], pool_.begin() + begin_[v] + size_[v], pool_.begin() + at);
     begin_[v] = at;
     cap_[v] = cap;
@@ -243,6 +270,49 @@ struct Scratch {
     return first;
   }
   uint32_t next_stamp() { return next_stamps(1); }
+};
+
+/// One collapse loop's state: its queue, scratch and tallies. The first phase runs one lane per
+/// part of the mesh, on threads (Simplifier::collapse_parts()); then one lane takes the whole
+/// mesh. Queue with lazy deletion (an entry whose vertex versions changed is skipped): the
+/// initial entries sorted once (radix sort, stable: ties in vertex order), read from sorted_next
+/// on, and a min-heap of the entries pushed since; the cheaper front comes first (the sorted one
+/// on a tie). Nearly every entry is popped before the target is reached, and a linear sort costs
+/// less than as many heap pops.
+struct Lane {
+  int part = -1;           ///< the part whose free vertices it collapses (-1: every vertex)
+  int scratch = 0;         ///< its Scratch (Simplifier::scratch_)
+  bool use_arena = false;  ///< moved face lists take room from `arena` (a part's lane)
+  bool stuck = false;      ///< the arena ran out: the lane stops (the last phase goes on)
+  FaceLists::Arena arena;
+  std::vector<HeapEntry> sorted;
+  size_t sorted_next = 0;
+  std::vector<HeapEntry> heap;
+  std::vector<int32_t> tmp_a, tmp_b, tmp_c, nb;  // apply()'s and run's scratch
+  int64_t removed = 0;    ///< faces removed since the last fold into the Simplifier's count
+  int64_t collapses = 0;  ///< since the last fold
+  double max_cost = 0.0;
+
+  bool empty() const { return sorted_next == sorted.size() && heap.empty(); }
+  /// The cost of the next entry; queue not empty.
+  double top_cost() const {
+    if (sorted_next == sorted.size()) return heap.front().cost;
+    if (heap.empty()) return sorted[sorted_next].cost;
+    return std::min(sorted[sorted_next].cost, heap.front().cost);
+  }
+  HeapEntry pop() {
+    if (sorted_next < sorted.size() &&
+        (heap.empty() || !(heap.front().cost < sorted[sorted_next].cost)))
+      return sorted[sorted_next++];
+    std::pop_heap(heap.begin(), heap.end());
+    const HeapEntry e = heap.back();
+    heap.pop_back();
+    return e;
+  }
+  void push(const HeapEntry& e) {
+    heap.push_back(e);
+    std::push_heap(heap.begin(), heap.end());
+  }
 };
 
 /// Stable insertion sort by cost (first): at most three placements, no temporary buffer.
@@ -275,6 +345,7 @@ class Simplifier {
              double guard_cap = std::numeric_limits<double>::infinity())
       : mesh_(mesh), opt_(options), result_(result), guard_cap_(guard_cap) {
     threads_ = resolve_threads(options.threads);
+    parts_ = options.parts;
   }
 
   void run(int64_t target);
@@ -347,10 +418,12 @@ class Simplifier {
   double key(double cost, const Collapse& c) const {
     return cost > guard_cap_ * c.w_eff ? cost * 1e30 : cost;
   }
-  void heap_push(double cost, int32_t a, int32_t b) {
-    heap_.push_back({cost, a, b, version_[a], version_[b]});
-    std::push_heap(heap_.begin(), heap_.end());
+  HeapEntry entry(double cost, int32_t a, int32_t b) const {
+    return {cost, a, b, version_[a], version_[b]};
   }
+  /// Whether lane may collapse edges at v: in the last phase any vertex; in the first, the free
+  /// vertices of its part (not on a cut between parts).
+  bool in_lane(const Lane& lane, int32_t v) const { return lane.part < 0 || part_[v] == lane.part; }
   /// Whether a face of v has corners a and b.
   bool has_face(int32_t v, int32_t a, int32_t b) const {
     for (int32_t f : vertex_faces_[v]) {
@@ -376,7 +449,15 @@ class Simplifier {
   double segment_cost(int32_t r, int32_t s, double t, bool endpoint, const Scratch& sc) const;
   void place_on_segment(double t, double cost, Collapse* c) const;
   void segment_alternatives(Collapse* c, Scratch& sc) const;
-  void fill_queue();
+  /// Evaluates every edge (on threads_ threads) and sorts the collapses into the queue: of
+  /// lanes_[0], or, with `by_part`, of each part's lane the edges between its free vertices.
+  void fill_queue(bool by_part);
+  void assign_parts();
+  void collapse_parts(int64_t target);
+  /// Pops and applies lane's collapses until it has removed max_removed faces, its next cost is
+  /// above max_cost or its queue is empty. Returns the number of collapses.
+  int64_t collapse_loop(Lane& lane, int64_t max_removed, double max_cost);
+  void fold(Lane& lane);
   /// The UV wedge w of r or s has after collapse c.
   const Eigen::Vector2d& new_uv_of(const Collapse& c, int32_t w) const {
     for (const auto& m : c.merge)
@@ -385,8 +466,8 @@ class Simplifier {
       if (n.first == w) return n.second;
     return wedges_[w].uv;
   }
-  bool valid(const Collapse& c);
-  void apply(const Collapse& c);
+  bool valid(const Collapse& c, Scratch& sc) const;
+  void apply(const Collapse& c, Lane& lane);
   void explain_stop(std::vector<int32_t>* nb);
   void output(int64_t target);
 
@@ -414,34 +495,16 @@ class Simplifier {
   std::vector<double> weight_;                               // importance per welded vertex
   std::vector<double> sal_num_, sal_den_;  // carried saliency mass per face (area x s, area)
   int64_t face_count_ = 0;
-  // Priority queue with lazy deletion (an entry whose vertex versions changed is skipped): the
-  // pass's initial entries sorted once (radix sort, stable: ties in vertex order), read from
-  // sorted_next_ on, and a min-heap of the entries pushed since; the cheaper front comes first
-  // (the sorted one on a tie). Nearly every entry is popped before the target is reached, and
-  // a linear sort costs less than as many heap pops.
-  std::vector<HeapEntry> sorted_;
-  size_t sorted_next_ = 0;
-  std::vector<HeapEntry> heap_;
-  bool queue_empty() const { return sorted_next_ == sorted_.size() && heap_.empty(); }
-  /// The cost of the next entry; queue not empty.
-  double queue_top_cost() const {
-    if (sorted_next_ == sorted_.size()) return heap_.front().cost;
-    if (heap_.empty()) return sorted_[sorted_next_].cost;
-    return std::min(sorted_[sorted_next_].cost, heap_.front().cost);
-  }
-  HeapEntry queue_pop() {
-    if (sorted_next_ < sorted_.size() &&
-        (heap_.empty() || !(heap_.front().cost < sorted_[sorted_next_].cost)))
-      return sorted_[sorted_next_++];
-    std::pop_heap(heap_.begin(), heap_.end());
-    const HeapEntry e = heap_.back();
-    heap_.pop_back();
-    return e;
-  }
+  // Parts of the first phase: part_[v] in [0, parts) for a free vertex, kCut for one with a
+  // neighbour in another part (it stays until the last phase). Empty: no first phase.
+  static constexpr uint8_t kCut = 255;
+  std::vector<uint8_t> part_;
+  int parts_ = 1;
+  std::vector<Lane> lanes_;  // [0]: the last phase's; [1 + p]: part p's
   int threads_ = 1;
-  // Scratch per thread (the queue is filled on several threads); [0] is the main thread's.
+  // Scratch per thread of fill_queue(), and per part's lane in the first phase; [0] is also the
+  // last phase's.
   std::vector<Scratch> scratch_;
-  std::vector<int32_t> tmp_a_, tmp_b_, tmp_c_;  // main-thread scratch of apply()
 };
 
 void Simplifier::setup() {
@@ -519,7 +582,7 @@ void Simplifier::setup() {
     }
   }
   version_.assign(p_.size(), 0);
-  scratch_.resize(threads_);
+  scratch_.resize(std::max(threads_, parts_));
   for (Scratch& sc : scratch_) {
     sc.mark.assign(p_.size(), 0u);
     sc.slot.assign(p_.size(), 0);
@@ -948,7 +1011,7 @@ bool Simplifier::evaluate_edge(int32_t a, int32_t b, const int32_t* faces, const
   return segment_collapse(r, s, mode == kSegment ? kSegmentTs : kEndpointT, c, sc);
 }
 
-bool Simplifier::valid(const Collapse& c) {
+bool Simplifier::valid(const Collapse& c, Scratch& sc) const {
   const int32_t r = c.r, s = c.s;
   // The apexes of the edge's faces (evaluate() allows one or two faces).
   int32_t apex[2] = {kNone, kNone};
@@ -961,7 +1024,6 @@ bool Simplifier::valid(const Collapse& c) {
   if (n_apex == 2 && apex[0] == apex[1]) return false;  // two faces on the same three vertices
   // Link condition: the common neighbours of r and s are exactly the apexes. O(deg r + deg s)
   // with stamps: `near_r` marks r's neighbours, `common` the common ones counted once.
-  Scratch& sc = scratch_[0];
   const uint32_t near_r = sc.next_stamps(2), common = near_r + 1;
   for (int32_t f : vertex_faces_[r])
     for (int k = 0; k < 3; ++k) sc.mark[fv_[3 * f + k]] = near_r;
@@ -1015,37 +1077,37 @@ bool Simplifier::valid(const Collapse& c) {
   return true;
 }
 
-void Simplifier::apply(const Collapse& c) {
+void Simplifier::apply(const Collapse& c, Lane& lane) {
   const int32_t r = c.r, s = c.s;
-  tmp_a_.assign(c.edge_faces, c.edge_faces + c.n_edge_faces);
-  for (int32_t f : tmp_a_) {
+  lane.tmp_a.assign(c.edge_faces, c.edge_faces + c.n_edge_faces);
+  for (int32_t f : lane.tmp_a) {
     face_alive_[f] = 0;
-    --face_count_;
+    ++lane.removed;
   }
   if (!sal_num_.empty()) {
     // A removed face hands its saliency mass to the faces that take its place: those of r or s
     // on its apex (the two edges that merge into one).
     // One pass over the faces of r, then s, for both removed faces' receivers.
-    const int n = static_cast<int>(tmp_a_.size());
+    const int n = static_cast<int>(lane.tmp_a.size());
     int32_t apex[2] = {kNone, kNone};
     for (int i = 0; i < n; ++i)
       for (int k = 0; k < 3; ++k) {
-        const int32_t x = fv_[3 * tmp_a_[i] + k];
+        const int32_t x = fv_[3 * lane.tmp_a[i] + k];
         if (x != r && x != s) apex[i] = x;
       }
-    tmp_b_.clear();
-    tmp_c_.clear();
+    lane.tmp_b.clear();
+    lane.tmp_c.clear();
     for (int32_t v : {r, s})
       for (int32_t g : vertex_faces_[v]) {
         if (!face_alive_[g]) continue;
         const int32_t* q = &fv_[3 * g];
         for (int i = 0; i < n; ++i)
           if (q[0] == apex[i] || q[1] == apex[i] || q[2] == apex[i])
-            (i == 0 ? tmp_b_ : tmp_c_).push_back(g);
+            (i == 0 ? lane.tmp_b : lane.tmp_c).push_back(g);
       }
     for (int i = 0; i < n; ++i) {
-      const int32_t f = tmp_a_[i];
-      std::vector<int32_t>& to = i == 0 ? tmp_b_ : tmp_c_;
+      const int32_t f = lane.tmp_a[i];
+      std::vector<int32_t>& to = i == 0 ? lane.tmp_b : lane.tmp_c;
       if (to.empty())
         for (int32_t g : vertex_faces_[s])
           if (face_alive_[g]) to.push_back(g);
@@ -1076,9 +1138,9 @@ void Simplifier::apply(const Collapse& c) {
     fw_[3 * f + k] = w;
   }
   vertex_faces_.remove_if(s, [&](int32_t f) { return !face_alive_[f]; });
-  vertex_faces_.append(s, r);
+  vertex_faces_.append(s, r, lane.use_arena ? &lane.arena : nullptr);
   // The apexes of the removed faces drop them too, so every face list holds live faces only.
-  for (int32_t f : tmp_a_)
+  for (int32_t f : lane.tmp_a)
     for (int k = 0; k < 3; ++k) {
       const int32_t x = fv_[3 * f + k];
       if (x == r || x == s) continue;
@@ -1087,13 +1149,11 @@ void Simplifier::apply(const Collapse& c) {
   ++version_[r];
   // A locked s neither moves nor changes the cost of its other edges: its queued edges stay valid.
   if (kind_[s] != Kind::kLocked) ++version_[s];
-  result_->max_cost = std::max(result_->max_cost, c.cost);
-  ++result_->collapses;
+  lane.max_cost = std::max(lane.max_cost, c.cost);
+  ++lane.collapses;
 }
 
-// Every edge's collapse, evaluated on threads_ threads (fixed vertex chunks), sorted into the
-// queue at once.
-void Simplifier::fill_queue() {
+void Simplifier::fill_queue(bool by_part) {
   const int32_t nw = static_cast<int32_t>(p_.size());
   constexpr int32_t kGrain = 512;
   std::vector<std::vector<HeapEntry>> parts((nw + kGrain - 1) / kGrain);
@@ -1103,23 +1163,192 @@ void Simplifier::fill_queue() {
     std::vector<FanEdge> edges;
     auto& out = parts[begin / kGrain];
     for (int32_t v = static_cast<int32_t>(begin); v < end; ++v) {
-      if (vertex_faces_[v].empty()) continue;
+      if (vertex_faces_[v].empty() || (by_part && part_[v] == kCut)) continue;
       fan(v, &edges, sc);
       for (const FanEdge& e : edges)
-        if (e.u > v && evaluate_edge(v, e.u, e.f, e.wv, e.wu, e.n, &c, sc))
-          out.push_back({key(c.cost, c), v, e.u, version_[v], version_[e.u]});
+        if (e.u > v && (!by_part || part_[e.u] == part_[v]) &&
+            evaluate_edge(v, e.u, e.f, e.wv, e.wu, e.n, &c, sc))
+          out.push_back(entry(key(c.cost, c), v, e.u));
     }
   });
   // Chunks in vertex order, and a stable sort: the same queue (ties included) for any number of
   // threads.
-  sorted_.clear();
-  sorted_next_ = 0;
+  Lane& all = lanes_[0];
+  all.sorted.clear();
+  all.sorted_next = 0;
   size_t n = 0;
   for (const auto& part : parts) n += part.size();
-  sorted_.reserve(n);
-  for (const auto& part : parts) sorted_.insert(sorted_.end(), part.begin(), part.end());
-  radix_sort_by_cost(&sorted_, &heap_);
-  heap_.clear();
+  all.sorted.reserve(n);
+  for (const auto& part : parts) all.sorted.insert(all.sorted.end(), part.begin(), part.end());
+  radix_sort_by_cost(&all.sorted, &all.heap);
+  all.heap.clear();
+  if (!by_part) return;
+  for (int p = 0; p < parts_; ++p) {
+    Lane& lane = lanes_[1 + p];
+    lane.sorted.clear();
+    lane.sorted_next = 0;
+    lane.heap.clear();
+  }
+  for (const HeapEntry& e : all.sorted) lanes_[1 + part_[e.a]].sorted.push_back(e);
+  all.sorted.clear();
+}
+
+int64_t Simplifier::collapse_loop(Lane& lane, int64_t max_removed, double max_cost) {
+  Collapse c;
+  Scratch& sc = scratch_[lane.scratch];
+  int64_t done = 0;
+  while (!lane.empty() && lane.removed < max_removed && !lane.stuck &&
+         lane.top_cost() <= max_cost) {
+    const HeapEntry e = lane.pop();
+    if (version_[e.a] != e.va || version_[e.b] != e.vb) continue;  // superseded
+    if (vertex_faces_[e.a].empty() || vertex_faces_[e.b].empty()) continue;
+    if (!evaluate(e.a, e.b, &c, sc)) continue;
+    bool ok = valid(c, sc);
+    if (!ok && c.optimal) segment_alternatives(&c, sc);
+    // The best placement is invalid: try the others in cost order; one that costs more than the
+    // next queued collapse goes back into the queue at its cost.
+    for (size_t i = 0; !ok && i < c.alternatives.size(); ++i) {
+      const auto [cost, t] = c.alternatives[i];
+      if (!lane.empty() && key(cost, c) > lane.top_cost()) {
+        lane.push(entry(key(cost, c), e.a, e.b));
+        break;
+      }
+      place_on_segment(t, cost, &c);
+      ok = valid(c, sc);
+    }
+    if (!ok) continue;
+    if (lane.use_arena && !vertex_faces_.fits(c.s, c.r, lane.arena)) {
+      lane.stuck = true;  // (a part's lane: the last phase takes over)
+      break;
+    }
+    const bool locked = kind_[c.s] == Kind::kLocked;
+    if (locked) neighbors(c.r, &lane.nb, sc);
+    apply(c, lane);
+    ++done;
+    // Every edge at s changes cost (eagerly re-evaluated: costs are not monotone when the
+    // placement falls back to the segment candidates). A locked s neither moves nor changes the
+    // cost of its other edges (a collapse into s costs what the removed vertex adds), so only
+    // the edges it took over from r are new.
+    const int32_t sv = c.s;
+    if (locked) {
+      for (int32_t u : lane.nb)
+        if (u != sv && in_lane(lane, u) && evaluate(sv, u, &c, sc))
+          lane.push(entry(key(c.cost, c), sv, u));
+    } else {
+      fan(sv, &sc.fan, sc);
+      for (const FanEdge& edge : sc.fan)
+        if (in_lane(lane, edge.u) &&
+            evaluate_edge(sv, edge.u, edge.f, edge.wv, edge.wu, edge.n, &c, sc))
+          lane.push(entry(key(c.cost, c), sv, edge.u));
+    }
+  }
+  return done;
+}
+
+void Simplifier::fold(Lane& lane) {
+  face_count_ -= lane.removed;
+  result_->collapses += lane.collapses;
+  result_->max_cost = std::max(result_->max_cost, lane.max_cost);
+  lane.removed = lane.collapses = 0;
+}
+
+// Parts by recursive median cuts along the longest axis of each part's box (ties by vertex
+// index: the same parts on every run); a vertex on a face with corners in two parts is a cut
+// vertex (part_ kCut).
+void Simplifier::assign_parts() {
+  const int32_t nw = static_cast<int32_t>(p_.size());
+  std::vector<int32_t> ids;
+  for (int32_t v = 0; v < nw; ++v)
+    if (!vertex_faces_[v].empty()) ids.push_back(v);
+  part_.assign(nw, kCut);
+  std::function<void(size_t, size_t, int, int)> split = [&](size_t b, size_t e, int first,
+                                                            int count) {
+    if (count == 1) {
+      for (size_t i = b; i < e; ++i) part_[ids[i]] = static_cast<uint8_t>(first);
+      return;
+    }
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector3d hi = -lo;
+    for (size_t i = b; i < e; ++i) {
+      lo = lo.cwiseMin(p_[ids[i]]);
+      hi = hi.cwiseMax(p_[ids[i]]);
+    }
+    int axis = 0;
+    (hi - lo).maxCoeff(&axis);
+    const size_t mid = b + (e - b) * static_cast<size_t>(count / 2) / static_cast<size_t>(count);
+    std::nth_element(ids.begin() + b, ids.begin() + mid, ids.begin() + e,
+                     [&](int32_t x, int32_t y) {
+                       const double px = p_[x][axis], py = p_[y][axis];
+                       return px < py || (px == py && x < y);
+                     });
+    split(b, mid, first, count / 2);
+    split(mid, e, first + count / 2, count - count / 2);
+  };
+  split(0, ids.size(), 0, parts_);
+  std::vector<uint8_t> cut(nw, 0);
+  const int32_t nf = mesh_.num_faces();
+  for (int32_t f = 0; f < nf; ++f) {
+    if (!face_alive_[f]) continue;
+    const int32_t* v = &fv_[3 * f];
+    if (part_[v[0]] != part_[v[1]] || part_[v[1]] != part_[v[2]])
+      cut[v[0]] = cut[v[1]] = cut[v[2]] = 1;
+  }
+  for (int32_t v = 0; v < nw; ++v)
+    if (cut[v]) part_[v] = kCut;
+}
+
+// The first phase: the parts' collapses, each part's lane on a thread of its own. A lane
+// collapses only edges between free vertices of its part, so no two lanes touch the same
+// vertex, face or face list: a collapse writes its two vertices, their faces and the face lists
+// of its apexes; it reads their neighbours; and a free vertex is never next to a free vertex of
+// another part (the cut vertices between them never move, and a collapse only gives s the
+// neighbours of r). Moved face lists take room from the lane's arena, so the pool never
+// reallocates on a thread. The lanes run in rounds of rising cost (each round doubles the cost
+// bound; each lane may remove a share of what is left above a reserve), so the parts keep step
+// in cost as the one global order would; the reserve, and every collapse at a cut, are left to
+// the last phase's global order. Every bound is fixed before a round: the same collapses for any
+// thread count.
+void Simplifier::collapse_parts(int64_t target) {
+  const int64_t excess = face_count_ - target;
+  constexpr int64_t kMinExcess = 4096;  // below it, threads cost more than they save
+  if (parts_ < 2 || excess < kMinExcess) return;
+  assign_parts();
+  lanes_.resize(1 + parts_);
+  const uint32_t pool = static_cast<uint32_t>(3 * face_count_);
+  for (int p = 0; p < parts_; ++p) {
+    Lane& lane = lanes_[1 + p];
+    lane.part = p;
+    lane.scratch = p;
+    lane.use_arena = true;
+    lane.arena = vertex_faces_.add_arena(2 * pool / parts_ + 1024);
+  }
+  fill_queue(true);
+  const int64_t reserve = excess / 8;
+  double bound = 0.0, growth = 2.0;
+  for (;;) {
+    const int64_t room = face_count_ - target - reserve, share = room / parts_;
+    if (share < 64) break;
+    double lowest = std::numeric_limits<double>::infinity();
+    for (int p = 0; p < parts_; ++p) {
+      const Lane& lane = lanes_[1 + p];
+      if (!lane.empty() && !lane.stuck) lowest = std::min(lowest, lane.top_cost());
+    }
+    if (!std::isfinite(lowest)) break;
+    bound = std::max(growth * bound, lowest);
+    parallel_chunks(parts_, threads_, 1, [&](int64_t begin, int64_t end, int) {
+      for (int64_t p = begin; p < end; ++p) collapse_loop(lanes_[1 + p], share, bound);
+    });
+    const int64_t before = face_count_;
+    for (int p = 0; p < parts_; ++p) fold(lanes_[1 + p]);
+    // Cheap rounds (most of the early ones) step faster.
+    const int64_t removed = before - face_count_;
+    growth = removed < room / 64 ? 16.0 : removed < room / 16 ? 4.0 : 2.0;
+  }
+  result_->part_collapses = result_->collapses;
+  for (int p = 0; p < parts_; ++p) {
+    lanes_[1 + p].sorted = {};
+    lanes_[1 + p].heap = {};
+  }
 }
 
 constexpr int kMaxPasses = 16;  // queue rebuilds; later passes rarely find more than a few
@@ -1128,54 +1357,18 @@ void Simplifier::run(int64_t target) {
   parallel_invoke(
       threads_, [this] { classify(); }, [this] { build_quadrics(); });
   build_edge_quadrics();
-  Collapse c;
-  std::vector<int32_t> nb;
-  Scratch& sc = scratch_[0];
+  lanes_.resize(1);
+  collapse_parts(target);
+  Lane& lane = lanes_[0];
   for (int pass = 0; face_count_ > target && pass < kMaxPasses; ++pass) {
-    fill_queue();
-    int64_t done = 0;
-    while (!queue_empty() && face_count_ > target) {
-      const HeapEntry e = queue_pop();
-      if (version_[e.a] != e.va || version_[e.b] != e.vb) continue;  // superseded
-      if (vertex_faces_[e.a].empty() || vertex_faces_[e.b].empty()) continue;
-      if (!evaluate(e.a, e.b, &c, sc)) continue;
-      bool ok = valid(c);
-      if (!ok && c.optimal) segment_alternatives(&c, sc);
-      // The best placement is invalid: try the others in cost order; one that costs more than the
-      // next queued collapse goes back into the queue at its cost.
-      for (size_t i = 0; !ok && i < c.alternatives.size(); ++i) {
-        const auto [cost, t] = c.alternatives[i];
-        if (!queue_empty() && key(cost, c) > queue_top_cost()) {
-          heap_push(key(cost, c), e.a, e.b);
-          break;
-        }
-        place_on_segment(t, cost, &c);
-        ok = valid(c);
-      }
-      if (!ok) continue;
-      const bool locked = kind_[c.s] == Kind::kLocked;
-      if (locked) neighbors(c.r, &nb, sc);
-      apply(c);
-      ++done;
-      // Every edge at s changes cost (eagerly re-evaluated: costs are not monotone when the
-      // placement falls back to the segment candidates). A locked s neither moves nor changes the
-      // cost of its other edges (a collapse into s costs what the removed vertex adds), so only
-      // the edges it took over from r are new.
-      const int32_t sv = c.s;
-      if (locked) {
-        for (int32_t u : nb)
-          if (u != sv && evaluate(sv, u, &c, sc)) heap_push(key(c.cost, c), sv, u);
-      } else {
-        fan(sv, &sc.fan, sc);
-        for (const FanEdge& edge : sc.fan)
-          if (evaluate_edge(sv, edge.u, edge.f, edge.wv, edge.wu, edge.n, &c, sc))
-            heap_push(key(c.cost, c), sv, edge.u);
-      }
-    }
+    fill_queue(false);
+    const int64_t done =
+        collapse_loop(lane, face_count_ - target, std::numeric_limits<double>::infinity());
+    fold(lane);
     ++result_->passes;
     if (done == 0) break;
   }
-  if (face_count_ > target) explain_stop(&nb);
+  if (face_count_ > target) explain_stop(&lane.nb);
   output(target);
 }
 
@@ -1200,11 +1393,11 @@ void Simplifier::explain_stop(std::vector<int32_t>* nb) {
       } else if (!evaluate(v, u, &c, scratch_[0])) {
         ++d.edges_constrained;
       } else {
-        bool ok = valid(c);
+        bool ok = valid(c, scratch_[0]);
         if (!ok && c.optimal) segment_alternatives(&c, scratch_[0]);
         for (size_t i = 0; !ok && i < c.alternatives.size(); ++i) {
           place_on_segment(c.alternatives[i].second, c.alternatives[i].first, &c);
-          ok = valid(c);
+          ok = valid(c, scratch_[0]);
         }
         d.edges_invalid += !ok;  // a valid one is left only when the passes ran out
       }
@@ -1327,6 +1520,10 @@ SimplifyResult simplify(const TexturedMesh& mesh, const SimplifyOptions& options
       !(options.hausdorff_guard >= 0.0)) {
     throw InvalidInputError(where +
                             ": strength and hausdorff_guard must be >= 0 and uv_weight > 0");
+  }
+  if (options.parts < 1 || options.parts > 64) {
+    throw InvalidInputError(where + ": " + std::to_string(options.parts) +
+                            " parts is outside 1 to 64; pass 1 for one global order");
   }
   validate(mesh);
   SimplifyResult result;

@@ -28,11 +28,17 @@
 // flips no UV triangle. Priority queue with lazy deletion (a collapse re-evaluates the edges at
 // its surviving vertex at once: their costs need not grow, since a placement that falls back to
 // the segment candidates depends on where the vertices are), rebuilt when it runs dry (up to 16
-// passes). Cost O(#F log #F) on meshes of bounded valence. Threads (SimplifyOptions::threads)
-// classify beside the face quadrics and evaluate every edge for the queue; the collapses run in
-// one order on one thread, so the result does not depend on the thread count. ~4-6 us per
-// collapse on the bench machine (bench/simplify_bench.cpp, docs/simplify.md). With saliency and
-// a Hausdorff guard, one more plain run.
+// passes). Cost O(#F log #F) on meshes of bounded valence.
+//
+// Two phases (SimplifyOptions::parts): first the mesh is cut into `parts` parts of equal vertex
+// count (recursive median cuts), and each part runs its own greedy order on the edges between
+// its free vertices (those with no neighbour in another part), the parts on threads, in rounds
+// of a rising cost bound so they keep step in cost; then one global greedy order takes the rest
+// (an eighth of the collapses, at least) and the cuts. Threads (SimplifyOptions::threads) also
+// classify beside the face quadrics and evaluate every edge for the queue. The parts, rounds and
+// orders do not depend on the thread count, nor does the result. ~2-4 us per collapse on one
+// thread on the bench machine (bench/simplify_bench.cpp, docs/simplify.md). With saliency and a
+// Hausdorff guard, one more plain run.
 #pragma once
 
 #include <cstdint>
@@ -49,6 +55,8 @@ namespace texsal {
 inline constexpr double kDefaultSaliencyStrength = 24.0;
 /// Default SimplifyOptions::hausdorff_guard.
 inline constexpr double kDefaultHausdorffGuard = 0.0;
+/// Default SimplifyOptions::parts.
+inline constexpr int kDefaultSimplifyParts = 4;
 
 struct SimplifyOptions {
   /// Target face count; if < 0, `target_ratio` * #F (rounded) is used.
@@ -89,9 +97,14 @@ struct SimplifyOptions {
   /// one. It trades the weighting's gain for a bounded worst case (docs/simplify.md) and costs
   /// one extra plain run (~1.8x the time).
   double hausdorff_guard = kDefaultHausdorffGuard;
+  /// Parts of the first phase, whose collapses run on threads (1 to 64; 1: no first phase, one
+  /// global greedy order from the start). The first phase runs only when at least 4,096 faces
+  /// are to go. Default 4: on the bench, 1.3-1.5x faster than 1 with two threads, at 1-2 %
+  /// larger errors (docs/simplify.md).
+  int parts = kDefaultSimplifyParts;
   /// Threads for the parallel parts (classification beside the face quadrics; evaluating every
-  /// edge when the queue is filled); 0: the hardware's. The collapses themselves run in order on
-  /// one thread, and the result is the same for any thread count.
+  /// edge when the queue is filled; the first phase's parts); 0: the hardware's. The result is
+  /// the same for any thread count.
   int threads = 0;
 };
 
@@ -118,6 +131,7 @@ struct SimplifyResult {
   int64_t target_faces = 0;
   int64_t input_faces = 0;
   int64_t collapses = 0;
+  int64_t part_collapses = 0;  ///< of them, made in the first phase (SimplifyOptions::parts)
   int32_t passes = 0;  ///< queue rebuilds: a collapse rejected once is retried in the next pass
   int64_t dropped_collapsed_faces = 0;  ///< input faces with a repeated welded vertex (removed)
   int64_t locked_vertices = 0;          ///< welded vertices of kind locked
