@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cassert>
 #include <cmath>
 #include <cstdint>
@@ -340,10 +341,11 @@ double mean_over(double area) {
 class Simplifier {
  public:
   /// `guard_cap`: unweighted cost above which a collapse waits until every collapse below it is
-  /// done (infinity: no guard).
+  /// done (infinity: no guard). While `*side_busy` holds, another task has one of the threads.
   Simplifier(const TexturedMesh& mesh, const SimplifyOptions& options, SimplifyResult* result,
-             double guard_cap = std::numeric_limits<double>::infinity())
-      : mesh_(mesh), opt_(options), result_(result), guard_cap_(guard_cap) {
+             double guard_cap = std::numeric_limits<double>::infinity(),
+             const std::atomic<bool>* side_busy = nullptr)
+      : mesh_(mesh), opt_(options), result_(result), guard_cap_(guard_cap), side_busy_(side_busy) {
     threads_ = resolve_threads(options.threads);
     parts_ = options.parts;
   }
@@ -502,6 +504,13 @@ class Simplifier {
   int parts_ = 1;
   std::vector<Lane> lanes_;  // [0]: the last phase's; [1 + p]: part p's
   int threads_ = 1;
+  const std::atomic<bool>* side_busy_;
+  /// The threads a parallel step may take now: one fewer while the side task runs (the result
+  /// does not depend on the count, only the time does).
+  int free_threads() const {
+    return side_busy_ && side_busy_->load(std::memory_order_relaxed) ? std::max(1, threads_ - 1)
+                                                                     : threads_;
+  }
   // Scratch per thread of fill_queue(), and per part's lane in the first phase; [0] is also the
   // last phase's.
   std::vector<Scratch> scratch_;
@@ -1157,7 +1166,7 @@ void Simplifier::fill_queue(bool by_part) {
   const int32_t nw = static_cast<int32_t>(p_.size());
   constexpr int32_t kGrain = 512;
   std::vector<std::vector<HeapEntry>> parts((nw + kGrain - 1) / kGrain);
-  parallel_chunks(nw, threads_, kGrain, [&](int64_t begin, int64_t end, int t) {
+  parallel_chunks(nw, free_threads(), kGrain, [&](int64_t begin, int64_t end, int t) {
     Scratch& sc = scratch_[t];
     Collapse c;
     std::vector<FanEdge> edges;
@@ -1335,7 +1344,7 @@ void Simplifier::collapse_parts(int64_t target) {
     }
     if (!std::isfinite(lowest)) break;
     bound = std::max(growth * bound, lowest);
-    parallel_chunks(parts_, threads_, 1, [&](int64_t begin, int64_t end, int) {
+    parallel_chunks(parts_, free_threads(), 1, [&](int64_t begin, int64_t end, int) {
       for (int64_t p = begin; p < end; ++p) collapse_loop(lanes_[1 + p], share, bound);
     });
     const int64_t before = face_count_;
@@ -1355,7 +1364,7 @@ constexpr int kMaxPasses = 16;  // queue rebuilds; later passes rarely find more
 void Simplifier::run(int64_t target) {
   setup();
   parallel_invoke(
-      threads_, [this] { classify(); }, [this] { build_quadrics(); });
+      free_threads(), [this] { classify(); }, [this] { build_quadrics(); });
   build_edge_quadrics();
   lanes_.resize(1);
   collapse_parts(target);
@@ -1542,15 +1551,21 @@ SimplifyResult simplify(const TexturedMesh& mesh, const SimplifyOptions& options
     result.guard_cap = cap;
   }
   // The output's copy of the images (tens of MB for some assets, most of it fresh memory) needs
-  // nothing from the run: with a second thread it is made beside the collapses, which run on one.
+  // nothing from the run: with a second thread it is made beside it, and the run's parallel
+  // steps take one thread fewer until it is done.
   std::vector<Image> images;
+  const int threads = mesh.images.empty() ? 1 : resolve_threads(options.threads);
+  std::atomic<bool> copying{threads > 1};
   parallel_invoke(
-      mesh.images.empty() ? 1 : resolve_threads(options.threads),
+      threads,
       [&] {
-        Simplifier s(mesh, options, &result, cap);
+        Simplifier s(mesh, options, &result, cap, &copying);
         s.run(target);
       },
-      [&] { images = mesh.images; });
+      [&] {
+        images = mesh.images;
+        copying = false;
+      });
   result.mesh.images = std::move(images);
   if (target >= nf) {
     result.stop_reason = StopReason::kNothingToDo;
