@@ -189,6 +189,7 @@ TexturedMesh meshopt_output(const TexturedMesh& src, const MeshoptInput& in,
 struct Row {
   double seconds = 0;
   int64_t faces = 0;
+  int64_t part_collapses = 0;
   QualityReport q;
 };
 
@@ -215,7 +216,10 @@ struct Totals {
   int wrms_ok = 0, haus_ok = 0, both_ok = 0, color_ok = 0, target_ok = 0;
   int speed_plain_ok = 0, speed_sal_ok = 0;
   std::vector<double> mtris_plain, mtris_sal;
-  std::vector<double> mtris_plain_8k, mtris_sal_8k;         // the 8K rows (the speed goal)
+  std::vector<double> mtris_plain_8k, mtris_sal_8k;  // the 8K rows (the speed goal)
+  // per row where the first phase ran: plain time with parts = 1 over that with g_parts
+  std::vector<double> parts_speedup;
+  std::vector<double> time_vs_meshopt;  // per row: texsal+saliency time over meshoptimizer's
   std::map<std::string, std::pair<double, double>> bounds;  // per mesh: model_bound free, capped
 };
 
@@ -245,7 +249,7 @@ void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t
   name = name.substr(0, name.find_last_of('.'));
   if (totals->bounds.find(name) == totals->bounds.end())
     totals->bounds[name] = {model_bound(mesh, sal, 0.0), model_bound(mesh, sal, std::sqrt(1.3))};
-  auto texsal_row = [&](bool weighted) {
+  auto texsal_row = [&](bool weighted, double* one_order_seconds = nullptr) {
     SimplifyOptions o;
     o.target_faces = target;
     if (weighted) o.saliency = sal;
@@ -253,12 +257,29 @@ void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t
     o.parts = g_parts;
     SimplifyResult res;
     Row r;
-    r.seconds = bench::median_seconds(runs, [&] { res = simplify(mesh, o); });
+    if (one_order_seconds) {
+      // The same options with one global order (parts = 1), timed in turns with these, so the
+      // first phase's speed-up is a ratio taken under the same load.
+      SimplifyOptions one = o;
+      one.parts = 1;
+      std::vector<double> a, b;
+      for (int i = 0; i < runs; ++i) {
+        a.push_back(bench::median_seconds(1, [&] { res = simplify(mesh, one); }));
+        b.push_back(bench::median_seconds(1, [&] { res = simplify(mesh, o); }));
+      }
+      *one_order_seconds = median(a);
+      r.seconds = median(b);
+    } else {
+      r.seconds = bench::median_seconds(runs, [&] { res = simplify(mesh, o); });
+    }
     r.faces = res.mesh.num_faces();
+    r.part_collapses = res.part_collapses;
     r.q = measure_quality(mesh, res.mesh, sal, qo);
     return r;
   };
-  const Row plain = texsal_row(false), weighted = texsal_row(true);
+  double one_order = 0;
+  const Row plain = texsal_row(false, &one_order), weighted = texsal_row(true);
+  if (plain.part_collapses > 0) totals->parts_speedup.push_back(one_order / plain.seconds);
   print_row(name, nf, "texsal", plain);
   print_row(name, nf, "texsal+saliency", weighted, &plain);
   const double wrms_ratio = weighted.q.weighted_rms / plain.q.weighted_rms;
@@ -301,6 +322,7 @@ void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t
   print_row(name, nf, "meshopt 0.18", mo);
   totals->color_vs_meshopt_sum += weighted.q.color_rms / mo.q.color_rms;
   totals->color_ok += weighted.q.color_rms <= mo.q.color_rms;
+  totals->time_vs_meshopt.push_back(weighted.seconds / mo.seconds);
   ++totals->n_meshopt;
 #endif
   std::fflush(stdout);
@@ -373,6 +395,12 @@ int main(int argc, char** argv) {
       "texsal+saliency %.2f\n",
       median(totals.mtris_plain), median(totals.mtris_sal), median(totals.mtris_plain_8k),
       median(totals.mtris_sal_8k));
+  std::printf(
+      "medians per row, same run: plain texsal with one global order (parts 1) takes %.2fx the "
+      "time of parts %d (%zu rows where the first phase runs); texsal+saliency takes %.2fx "
+      "meshoptimizer's time (all rows)\n",
+      median(totals.parts_speedup), g_parts, totals.parts_speedup.size(),
+      median(totals.time_vs_meshopt));
   std::printf(
       "goals met, rows of %d: sal-RMS(sal)/sal-RMS(plain) <= 0.7: %d; Hausdorff(sal)/"
       "Hausdorff(plain) <= 1.3: %d; both: %d; colour(sal) <= meshopt: %d of %d; target within "
