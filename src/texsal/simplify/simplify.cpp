@@ -290,6 +290,7 @@ struct Lane {
   size_t sorted_next = 0;
   std::vector<HeapEntry> heap;
   std::vector<int32_t> tmp_a, tmp_b, tmp_c, nb;  // apply()'s and run's scratch
+  std::vector<HeapEntry> rejected;  ///< a part's popped collapses that were not valid then
   int64_t removed = 0;    ///< faces removed since the last fold into the Simplifier's count
   int64_t collapses = 0;  ///< since the last fold
   double max_cost = 0.0;
@@ -460,6 +461,10 @@ class Simplifier {
   /// above max_cost or its queue is empty. Returns the number of collapses.
   int64_t collapse_loop(Lane& lane, int64_t max_removed, double max_cost);
   void fold(Lane& lane);
+  /// The last phase's first queue from the first phase's: the parts' live entries, their
+  /// rejected collapses and the edges at cut vertices evaluated anew; every edge left once at
+  /// least, as fill_queue() would give, without evaluating every edge again.
+  void queue_from_parts();
   /// The UV wedge w of r or s has after collapse c.
   const Eigen::Vector2d& new_uv_of(const Collapse& c, int32_t w) const {
     for (const auto& m : c.merge)
@@ -1225,9 +1230,13 @@ int64_t Simplifier::collapse_loop(Lane& lane, int64_t max_removed, double max_co
       place_on_segment(t, cost, &c);
       ok = valid(c, sc);
     }
-    if (!ok) continue;
+    if (!ok) {
+      if (lane.part >= 0) lane.rejected.push_back(e);  // (the last phase tries it again)
+      continue;
+    }
     if (lane.use_arena && !vertex_faces_.fits(c.s, c.r, lane.arena)) {
       lane.stuck = true;  // (a part's lane: the last phase takes over)
+      lane.rejected.push_back(e);
       break;
     }
     const bool locked = kind_[c.s] == Kind::kLocked;
@@ -1354,10 +1363,42 @@ void Simplifier::collapse_parts(int64_t target) {
     growth = removed < room / 64 ? 16.0 : removed < room / 16 ? 4.0 : 2.0;
   }
   result_->part_collapses = result_->collapses;
+}
+
+void Simplifier::queue_from_parts() {
+  Lane& all = lanes_[0];
+  all.sorted.clear();
+  all.sorted_next = 0;
+  all.heap.clear();
+  auto live = [&](const HeapEntry& e) {
+    return version_[e.a] == e.va && version_[e.b] == e.vb && !vertex_faces_[e.a].empty() &&
+           !vertex_faces_[e.b].empty();
+  };
+  Collapse c;
+  Scratch& sc = scratch_[0];
   for (int p = 0; p < parts_; ++p) {
-    lanes_[1 + p].sorted = {};
-    lanes_[1 + p].heap = {};
+    Lane& lane = lanes_[1 + p];
+    for (size_t i = lane.sorted_next; i < lane.sorted.size(); ++i)
+      if (live(lane.sorted[i])) all.sorted.push_back(lane.sorted[i]);
+    for (const HeapEntry& e : lane.heap)
+      if (live(e)) all.sorted.push_back(e);
+    for (const HeapEntry& e : lane.rejected)
+      if (live(e) && evaluate(e.a, e.b, &c, sc))
+        all.sorted.push_back(entry(key(c.cost, c), e.a, e.b));
+    lane.sorted = {};
+    lane.heap = {};
+    lane.rejected = {};
   }
+  const int32_t nw = static_cast<int32_t>(p_.size());
+  for (int32_t v = 0; v < nw; ++v) {
+    if (part_[v] != kCut || vertex_faces_[v].empty()) continue;
+    fan(v, &sc.fan, sc);
+    for (const FanEdge& e : sc.fan)
+      if ((part_[e.u] != kCut || e.u > v) && evaluate_edge(v, e.u, e.f, e.wv, e.wu, e.n, &c, sc))
+        all.sorted.push_back(entry(key(c.cost, c), v, e.u));
+  }
+  radix_sort_by_cost(&all.sorted, &all.heap);
+  all.heap.clear();
 }
 
 constexpr int kMaxPasses = 16;  // queue rebuilds; later passes rarely find more than a few
@@ -1369,8 +1410,13 @@ void Simplifier::run(int64_t target) {
   lanes_.resize(1);
   collapse_parts(target);
   Lane& lane = lanes_[0];
+  const bool parts_ran = lanes_.size() > 1;
   for (int pass = 0; face_count_ > target && pass < kMaxPasses; ++pass) {
-    fill_queue(false);
+    if (pass == 0 && parts_ran) {
+      queue_from_parts();
+    } else {
+      fill_queue(false);
+    }
     const int64_t done =
         collapse_loop(lane, face_count_ - target, std::numeric_limits<double>::infinity());
     fold(lane);
