@@ -99,8 +99,9 @@ struct SimplifyOptions {
   double hausdorff_guard = kDefaultHausdorffGuard;
   /// Parts of the first phase, whose collapses run on threads (1 to 64; 1: no first phase, one
   /// global greedy order from the start). The first phase runs only when at least 4,096 faces
-  /// are to go. Default 4: on the bench, 1.3-1.5x faster than 1 with two threads, at 1-2 %
-  /// larger errors (docs/simplify.md).
+  /// are to go. Default 4: with two threads, 1.1-1.2x faster than 1 (median over the bench's
+  /// rows where it runs; 1.5x on the largest), errors within 1 % on geometric means
+  /// (docs/simplify.md). parts = 1 is the one-order algorithm, byte for byte.
   int parts = kDefaultSimplifyParts;
   /// Threads for the parallel parts (classification beside the face quadrics; evaluating every
   /// edge when the queue is filled; the first phase's parts); 0: the hardware's. The result is
