@@ -20,18 +20,24 @@
 // With a fourth argument `classical`, the saliency is instead the training-free predictor's
 // (saliency/classical.h, SaliencyMethod::kClassical).
 //
+// Any other fourth argument is a folder of per-face maps, DIR/<mesh file stem>.csv (one value per
+// face, the mesh's face order; texsal predict or texsal gaze write them): real eye-tracking maps,
+// or the simulated study of bench/simulated_gaze_maps.sh. A mesh without a map is left out.
+//
 // A fifth argument sets the blob's width (sigma, a fraction of the bounding-box diagonal;
 // default 0.2): the narrower the map, the more weighting can gain (docs/simplify.md).
 //
 // A sixth sets SimplifyOptions::parts (default 4; 1: one global greedy order, no first phase).
 //
-//   build/bench/simplify_bench [runs=3] [samples=100000] [strength=24] [blob|classical] [sigma]
+//   build/bench/simplify_bench [runs=3] [samples=100000] [strength=24] [blob|classical|DIR]
+//                              [sigma]
 //                              [parts=4]
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <queue>
@@ -43,6 +49,7 @@
 #include "texsal/mesh/mesh_io.h"
 #include "texsal/mesh/topology.h"
 #include "texsal/saliency/classical.h"
+#include "texsal/saliency/face_values.h"
 #include "texsal/simplify/quality.h"
 #include "texsal/simplify/simplify.h"
 #ifdef TEXSAL_HAVE_MESHOPTIMIZER
@@ -233,6 +240,7 @@ double median(std::vector<double> v) {
 double g_strength = kDefaultSaliencyStrength;
 int g_parts = kDefaultSimplifyParts;
 bool g_classical = false;
+std::string g_maps;  // a folder of per-face maps, or empty
 
 void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t samples,
          Totals* totals) {
@@ -240,13 +248,22 @@ void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t
   const int64_t nf = mesh.num_faces();
   if (target < 0) target = std::llround(ratio * static_cast<double>(nf));
   if (target >= nf) return;
-  const std::vector<float> sal = g_classical
-                                     ? predict_classical(mesh, SaliencyMethod::kClassical).values
-                                     : blob_saliency(mesh);
-  QualityOptions qo;
-  qo.samples = samples;
   std::string name = rel.substr(rel.find_last_of('/') + 1);
   name = name.substr(0, name.find_last_of('.'));
+  std::vector<float> sal;
+  if (!g_maps.empty()) {
+    const std::string path = g_maps + "/" + name + ".csv";
+    if (!std::filesystem::exists(path)) {
+      std::printf("(%s: no map %s, left out)\n", name.c_str(), path.c_str());
+      return;
+    }
+    sal = read_face_values(path, nf);
+  } else {
+    sal = g_classical ? predict_classical(mesh, SaliencyMethod::kClassical).values
+                      : blob_saliency(mesh);
+  }
+  QualityOptions qo;
+  qo.samples = samples;
   if (totals->bounds.find(name) == totals->bounds.end())
     totals->bounds[name] = {model_bound(mesh, sal, 0.0), model_bound(mesh, sal, std::sqrt(1.3))};
   auto texsal_row = [&](bool weighted, double* one_order_seconds = nullptr) {
@@ -334,7 +351,9 @@ int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::atoi(argv[1]) : 3;
   const int64_t samples = argc > 2 ? std::atoll(argv[2]) : 100000;
   if (argc > 3) g_strength = std::atof(argv[3]);
-  g_classical = argc > 4 && std::string(argv[4]) == "classical";
+  const std::string map_arg = argc > 4 ? argv[4] : "blob";
+  g_classical = map_arg == "classical";
+  if (map_arg != "blob" && map_arg != "classical") g_maps = map_arg;
   if (argc > 5) g_blob_sigma = std::atof(argv[5]);
   if (argc > 6) g_parts = std::atoi(argv[6]);
   std::printf(
@@ -345,8 +364,12 @@ int main(int argc, char** argv) {
   std::snprintf(blob, sizeof blob,
                 "synthetic geodesic Gaussian blob (sigma %.2f diag) around the highest face",
                 g_blob_sigma);
+  const std::string maps = "per-face maps from " + g_maps;
   std::printf("saliency: %s; texsal strength %.1f, parts %d\n\n",
-              g_classical ? "predict_classical (classical)" : blob, g_strength, g_parts);
+              !g_maps.empty() ? maps.c_str()
+              : g_classical   ? "predict_classical (classical)"
+                              : blob,
+              g_strength, g_parts);
   const std::vector<std::string> meshes = {
       "keenan-crane/blub/blub_textured.obj",
       "keenan-crane/bob/bob_tri.obj",

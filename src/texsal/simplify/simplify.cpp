@@ -452,7 +452,7 @@ class Simplifier {
   double segment_cost(int32_t r, int32_t s, double t, bool endpoint, const Scratch& sc) const;
   void place_on_segment(double t, double cost, Collapse* c) const;
   void segment_alternatives(Collapse* c, Scratch& sc) const;
-  /// Evaluates every edge (on threads_ threads) and sorts the collapses into the queue: of
+  /// Evaluates every edge (on free_threads() threads) and sorts the collapses into the queue: of
   /// lanes_[0], or, with `by_part`, of each part's lane the edges between its free vertices.
   void fill_queue(bool by_part);
   void assign_parts();
@@ -1170,12 +1170,12 @@ void Simplifier::apply(const Collapse& c, Lane& lane) {
 void Simplifier::fill_queue(bool by_part) {
   const int32_t nw = static_cast<int32_t>(p_.size());
   constexpr int32_t kGrain = 512;
-  std::vector<std::vector<HeapEntry>> parts((nw + kGrain - 1) / kGrain);
+  std::vector<std::vector<HeapEntry>> chunks((nw + kGrain - 1) / kGrain);
   parallel_chunks(nw, free_threads(), kGrain, [&](int64_t begin, int64_t end, int t) {
     Scratch& sc = scratch_[t];
     Collapse c;
     std::vector<FanEdge> edges;
-    auto& out = parts[begin / kGrain];
+    auto& out = chunks[begin / kGrain];
     for (int32_t v = static_cast<int32_t>(begin); v < end; ++v) {
       if (vertex_faces_[v].empty() || (by_part && part_[v] == kCut)) continue;
       fan(v, &edges, sc);
@@ -1191,9 +1191,9 @@ void Simplifier::fill_queue(bool by_part) {
   all.sorted.clear();
   all.sorted_next = 0;
   size_t n = 0;
-  for (const auto& part : parts) n += part.size();
+  for (const auto& chunk : chunks) n += chunk.size();
   all.sorted.reserve(n);
-  for (const auto& part : parts) all.sorted.insert(all.sorted.end(), part.begin(), part.end());
+  for (const auto& chunk : chunks) all.sorted.insert(all.sorted.end(), chunk.begin(), chunk.end());
   radix_sort_by_cost(&all.sorted, &all.heap);
   all.heap.clear();
   if (!by_part) return;
