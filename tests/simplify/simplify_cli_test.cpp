@@ -131,6 +131,29 @@ TEST(SimplifyCli, ThreadsFlagGivesTheSameMesh) {
   EXPECT_NE(bad.err.find("--threads -1 must be >= 0"), std::string::npos) << bad.err;
 }
 
+TEST(SimplifyCli, PartsFlagChoosesTheFirstPhaseAndTheReportCountsIt) {
+  // spot to 1,500 faces has 4,356 faces to go: with the default 4 parts most collapses are made
+  // in the first phase, with --parts 1 none (one global order, another mesh).
+  const std::string dir = test::temp_dir("simplify-cli-parts");
+  for (const char* p : {"1", "4"}) {
+    const test::RunResult r =
+        test::run_texsal("simplify '" + spot() + "' --faces 1500 --parts " + p + " -o " + dir +
+                         "/p" + p + ".obj --report " + dir + "/p" + p + ".json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  const nlohmann::json one = nlohmann::json::parse(test::read_text(dir + "/p1.json"));
+  const nlohmann::json four = nlohmann::json::parse(test::read_text(dir + "/p4.json"));
+  EXPECT_EQ(one["part_collapses"].get<int64_t>(), 0);
+  EXPECT_GT(four["part_collapses"].get<int64_t>(), four["collapses"].get<int64_t>() / 2);
+  EXPECT_EQ(four["output_faces"].get<int64_t>(), 1500);
+  EXPECT_NE(test::read_text(dir + "/p1.obj"), test::read_text(dir + "/p4.obj"));
+  const test::RunResult bad =
+      test::run_texsal("simplify '" + spot() + "' --faces 1500 --parts 65 -o " + dir + "/b.obj");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("65 parts is outside 1 to 64"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/b.obj"));
+}
+
 TEST(SimplifyCli, GlbOutputWithRatio) {
   const std::string dir = test::temp_dir("simplify-glb");
   const test::RunResult r =
