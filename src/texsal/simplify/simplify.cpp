@@ -1315,14 +1315,15 @@ void Simplifier::assign_parts() {
     if (cut[v]) part_[v] = kCut;
 }
 
-// The first phase: the parts' collapses, each part's lane on a thread of its own. A lane
+// The first phase: the parts' collapses, their lanes handed out to the threads. A lane
 // collapses only edges between free vertices of its part, so no two lanes touch the same
 // vertex, face or face list: a collapse writes its two vertices, their faces and the face lists
 // of its apexes; it reads their neighbours; and a free vertex is never next to a free vertex of
 // another part (the cut vertices between them never move, and a collapse only gives s the
 // neighbours of r). Moved face lists take room from the lane's arena, so the pool never
-// reallocates on a thread. The lanes run in rounds of rising cost (each round doubles the cost
-// bound; each lane may remove a share of what is left above a reserve), so the parts keep step
+// reallocates on a thread. The lanes run in rounds of rising cost (each round raises the cost
+// bound 2x, or 4x or 16x after a round that removed little; each lane may remove a share of what
+// is left above a reserve of an eighth of the faces to go), so the parts keep step
 // in cost as the one global order would; the reserve, and every collapse at a cut, are left to
 // the last phase's global order. Every bound is fixed before a round: the same collapses for any
 // thread count.
