@@ -282,10 +282,8 @@ struct Scratch {
 /// less than as many heap pops.
 struct Lane {
   int part = -1;           ///< the part whose free vertices it collapses (-1: every vertex)
-  int scratch = 0;         ///< its Scratch (Simplifier::scratch_)
-  bool use_arena = false;  ///< moved face lists take room from `arena` (a part's lane)
   bool stuck = false;      ///< the arena ran out: the lane stops (the last phase goes on)
-  FaceLists::Arena arena;
+  FaceLists::Arena arena;  ///< a part's lane: where its moved face lists take room
   std::vector<HeapEntry> sorted;
   size_t sorted_next = 0;
   std::vector<HeapEntry> heap;
@@ -295,6 +293,9 @@ struct Lane {
   int64_t collapses = 0;  ///< since the last fold
   double max_cost = 0.0;
 
+  bool is_part() const { return part >= 0; }
+  /// Its Scratch (Simplifier::scratch_): part p's is p, the last phase's 0.
+  int scratch() const { return is_part() ? part : 0; }
   bool empty() const { return sorted_next == sorted.size() && heap.empty(); }
   /// The cost of the next entry; queue not empty.
   double top_cost() const {
@@ -348,7 +349,6 @@ class Simplifier {
              const std::atomic<bool>* side_busy = nullptr)
       : mesh_(mesh), opt_(options), result_(result), guard_cap_(guard_cap), side_busy_(side_busy) {
     threads_ = resolve_threads(options.threads);
-    parts_ = options.parts;
   }
 
   void run(int64_t target);
@@ -426,7 +426,9 @@ class Simplifier {
   }
   /// Whether lane may collapse edges at v: in the last phase any vertex; in the first, the free
   /// vertices of its part (not on a cut between parts).
-  bool in_lane(const Lane& lane, int32_t v) const { return lane.part < 0 || part_[v] == lane.part; }
+  bool in_lane(const Lane& lane, int32_t v) const {
+    return !lane.is_part() || part_[v] == lane.part;
+  }
   /// Whether a face of v has corners a and b.
   bool has_face(int32_t v, int32_t a, int32_t b) const {
     for (int32_t f : vertex_faces_[v]) {
@@ -506,7 +508,6 @@ class Simplifier {
   // neighbour in another part (it stays until the last phase). Empty: no first phase.
   static constexpr uint8_t kCut = 255;
   std::vector<uint8_t> part_;
-  int parts_ = 1;
   std::vector<Lane> lanes_;  // [0]: the last phase's; [1 + p]: part p's
   int threads_ = 1;
   const std::atomic<bool>* side_busy_;
@@ -596,7 +597,7 @@ void Simplifier::setup() {
     }
   }
   version_.assign(p_.size(), 0);
-  scratch_.resize(std::max(threads_, parts_));
+  scratch_.resize(std::max(threads_, opt_.parts));
   for (Scratch& sc : scratch_) {
     sc.mark.assign(p_.size(), 0u);
     sc.slot.assign(p_.size(), 0);
@@ -1152,7 +1153,7 @@ void Simplifier::apply(const Collapse& c, Lane& lane) {
     fw_[3 * f + k] = w;
   }
   vertex_faces_.remove_if(s, [&](int32_t f) { return !face_alive_[f]; });
-  vertex_faces_.append(s, r, lane.use_arena ? &lane.arena : nullptr);
+  vertex_faces_.append(s, r, lane.is_part() ? &lane.arena : nullptr);
   // The apexes of the removed faces drop them too, so every face list holds live faces only.
   for (int32_t f : lane.tmp_a)
     for (int k = 0; k < 3; ++k) {
@@ -1197,7 +1198,7 @@ void Simplifier::fill_queue(bool by_part) {
   radix_sort_by_cost(&all.sorted, &all.heap);
   all.heap.clear();
   if (!by_part) return;
-  for (int p = 0; p < parts_; ++p) {
+  for (int p = 0; p < opt_.parts; ++p) {
     Lane& lane = lanes_[1 + p];
     lane.sorted.clear();
     lane.sorted_next = 0;
@@ -1209,7 +1210,7 @@ void Simplifier::fill_queue(bool by_part) {
 
 int64_t Simplifier::collapse_loop(Lane& lane, int64_t max_removed, double max_cost) {
   Collapse c;
-  Scratch& sc = scratch_[lane.scratch];
+  Scratch& sc = scratch_[lane.scratch()];
   int64_t done = 0;
   while (!lane.empty() && lane.removed < max_removed && !lane.stuck &&
          lane.top_cost() <= max_cost) {
@@ -1231,10 +1232,10 @@ int64_t Simplifier::collapse_loop(Lane& lane, int64_t max_removed, double max_co
       ok = valid(c, sc);
     }
     if (!ok) {
-      if (lane.part >= 0) lane.rejected.push_back(e);  // (the last phase tries it again)
+      if (lane.is_part()) lane.rejected.push_back(e);  // (the last phase tries it again)
       continue;
     }
-    if (lane.use_arena && !vertex_faces_.fits(c.s, c.r, lane.arena)) {
+    if (lane.is_part() && !vertex_faces_.fits(c.s, c.r, lane.arena)) {
       lane.stuck = true;  // (a part's lane: the last phase takes over)
       lane.rejected.push_back(e);
       break;
@@ -1302,7 +1303,7 @@ void Simplifier::assign_parts() {
     split(b, mid, first, count / 2);
     split(mid, e, first + count / 2, count - count / 2);
   };
-  split(0, ids.size(), 0, parts_);
+  split(0, ids.size(), 0, opt_.parts);
   std::vector<uint8_t> cut(nw, 0);
   const int32_t nf = mesh_.num_faces();
   for (int32_t f = 0; f < nf; ++f) {
@@ -1330,35 +1331,33 @@ void Simplifier::assign_parts() {
 void Simplifier::collapse_parts(int64_t target) {
   const int64_t excess = face_count_ - target;
   constexpr int64_t kMinExcess = 4096;  // below it, threads cost more than they save
-  if (parts_ < 2 || excess < kMinExcess) return;
+  if (opt_.parts < 2 || excess < kMinExcess) return;
   assign_parts();
-  lanes_.resize(1 + parts_);
+  lanes_.resize(1 + opt_.parts);
   const uint32_t pool = static_cast<uint32_t>(3 * face_count_);
-  for (int p = 0; p < parts_; ++p) {
+  for (int p = 0; p < opt_.parts; ++p) {
     Lane& lane = lanes_[1 + p];
     lane.part = p;
-    lane.scratch = p;
-    lane.use_arena = true;
-    lane.arena = vertex_faces_.add_arena(2 * pool / parts_ + 1024);
+    lane.arena = vertex_faces_.add_arena(2 * pool / opt_.parts + 1024);
   }
   fill_queue(true);
   const int64_t reserve = excess / 8;
   double bound = 0.0, growth = 2.0;
   for (;;) {
-    const int64_t room = face_count_ - target - reserve, share = room / parts_;
+    const int64_t room = face_count_ - target - reserve, share = room / opt_.parts;
     if (share < 64) break;
     double lowest = std::numeric_limits<double>::infinity();
-    for (int p = 0; p < parts_; ++p) {
+    for (int p = 0; p < opt_.parts; ++p) {
       const Lane& lane = lanes_[1 + p];
       if (!lane.empty() && !lane.stuck) lowest = std::min(lowest, lane.top_cost());
     }
     if (!std::isfinite(lowest)) break;
     bound = std::max(growth * bound, lowest);
-    parallel_chunks(parts_, free_threads(), 1, [&](int64_t begin, int64_t end, int) {
+    parallel_chunks(opt_.parts, free_threads(), 1, [&](int64_t begin, int64_t end, int) {
       for (int64_t p = begin; p < end; ++p) collapse_loop(lanes_[1 + p], share, bound);
     });
     const int64_t before = face_count_;
-    for (int p = 0; p < parts_; ++p) fold(lanes_[1 + p]);
+    for (int p = 0; p < opt_.parts; ++p) fold(lanes_[1 + p]);
     // Cheap rounds (most of the early ones) step faster.
     const int64_t removed = before - face_count_;
     growth = removed < room / 64 ? 16.0 : removed < room / 16 ? 4.0 : 2.0;
@@ -1377,7 +1376,7 @@ void Simplifier::queue_from_parts() {
   };
   Collapse c;
   Scratch& sc = scratch_[0];
-  for (int p = 0; p < parts_; ++p) {
+  for (int p = 0; p < opt_.parts; ++p) {
     Lane& lane = lanes_[1 + p];
     for (size_t i = lane.sorted_next; i < lane.sorted.size(); ++i)
       if (live(lane.sorted[i])) all.sorted.push_back(lane.sorted[i]);
