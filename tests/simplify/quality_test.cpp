@@ -1,6 +1,8 @@
 // Quality report (quality.h) and the closest-point BVH (bvh.h).
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <random>
 
 #include "support/test_helpers.h"
@@ -30,6 +32,32 @@ TEST(QualityBvh, ClosestPointMatchesBruteForce) {
     EXPECT_NEAR(got.distance_squared, best, 1e-12) << i;
     EXPECT_NEAR(got.barycentric.sum(), 1.0, 1e-9);
   }
+}
+
+TEST(QualityBvh, ClosestFacingPointSkipsTrianglesThatFaceAway) {
+  const TexturedMesh m = test::icosphere(2);
+  const TriangleBvh bvh(m.positions, m.faces);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  int differs = 0;
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3d p(u(rng), u(rng), u(rng)), facing(u(rng), u(rng), u(rng));
+    double best = 1e30, best_any = 1e30;
+    for (int32_t f = 0; f < m.num_faces(); ++f) {
+      const Eigen::Vector3d a = m.position(m.faces[3 * f]).cast<double>(),
+                            b = m.position(m.faces[3 * f + 1]).cast<double>(),
+                            c = m.position(m.faces[3 * f + 2]).cast<double>();
+      const double d = closest_point_on_triangle(p, a, b, c).distance_squared;
+      best_any = std::min(best_any, d);
+      if ((b - a).cross(c - a).dot(facing) > 0) best = std::min(best, d);
+    }
+    const ClosestPoint got = bvh.closest_facing(p, facing);
+    ASSERT_GE(got.face, 0);
+    EXPECT_NEAR(got.distance_squared, best, 1e-12) << i;
+    differs += best > best_any + 1e-9;
+  }
+  EXPECT_GT(differs, 50);  // the constraint mattered for many of the points
+  EXPECT_EQ(bvh.closest_facing({0, 0, 0}, Eigen::Vector3d::Zero()).face, -1);
 }
 
 TEST(QualityBvh, ClosestPointOnTriangleRegions) {
@@ -95,6 +123,40 @@ TEST(QualityReportTest, ColourErrorOfADifferentMaterialColour) {
   const QualityReport q = measure_quality(in, out);
   EXPECT_NEAR(q.color_rms, std::sqrt(1.0 / 3.0), 1e-6);  // one channel of three differs by 1
   EXPECT_NEAR(q.hausdorff, 0.0, 1e-7);
+}
+
+TEST(QualityReportTest, ColourIsTheSameSurfacesAtSharedVerticesAndOnTwoSidedSheets) {
+  // A strip red on its left half and green on its right, with a blue back layer on the same
+  // vertices (reversed faces). Against itself the colour error is 0: a vertex on the material
+  // boundary, or a point of the sheet, lies on several faces at distance 0, and the closest
+  // point must be on the sample's own side. Only area samples count (a vertex has no one colour).
+  TexturedMesh in = test::open_strip(2);
+  Material red, green, blue;
+  red.base_color = {1.f, 0.f, 0.f, 1.f};
+  green.base_color = {0.f, 1.f, 0.f, 1.f};
+  blue.base_color = {0.f, 0.f, 1.f, 1.f};
+  in.materials = {red, green, blue};
+  const int32_t nf = in.num_faces();
+  in.face_materials.assign(nf, 0);
+  for (int32_t f = nf / 2; f < nf; ++f) in.face_materials[f] = 1;
+  for (int32_t f = 0; f < nf; ++f) {
+    for (int c : {0, 2, 1}) in.faces.push_back(in.faces[3 * f + c]);
+    if (!in.face_uvs.empty())
+      for (int c : {0, 2, 1}) in.face_uvs.push_back(in.face_uvs[3 * f + c]);
+    in.face_materials.push_back(2);
+  }
+  QualityOptions o;
+  o.samples = 5000;
+  QualityReport q = measure_quality(in, in, {}, o);
+  EXPECT_NEAR(q.color_rms, 0.0, 1e-7);
+  // Without the back layer, the back's samples see the front (red or green for blue): two
+  // channels of three differ by 1 on half the samples.
+  TexturedMesh front = in;
+  front.faces.resize(3 * nf);
+  if (!front.face_uvs.empty()) front.face_uvs.resize(3 * nf);
+  front.face_materials.resize(nf);
+  q = measure_quality(in, front, {}, o);
+  EXPECT_NEAR(q.color_rms, std::sqrt(0.5 * 2.0 / 3.0), 0.02);
 }
 
 }  // namespace

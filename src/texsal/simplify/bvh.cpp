@@ -123,7 +123,7 @@ double box_distance_squared(const Eigen::Vector3d& p, const Eigen::Vector3d& lo,
 }
 }  // namespace
 
-ClosestPoint TriangleBvh::closest(const Eigen::Vector3d& p) const {
+ClosestPoint TriangleBvh::closest(const Eigen::Vector3d& p, const Eigen::Vector3d* facing) const {
   ClosestPoint best;
   if (nodes_.empty()) return best;
   best.distance_squared = std::numeric_limits<double>::infinity();
@@ -136,6 +136,9 @@ ClosestPoint TriangleBvh::closest(const Eigen::Vector3d& p) const {
     if (n.left < 0) {
       for (int32_t i = n.begin; i < n.end; ++i) {
         const int32_t f = order_[i];
+        if (facing != nullptr &&
+            !((vertex(f, 1) - vertex(f, 0)).cross(vertex(f, 2) - vertex(f, 0)).dot(*facing) > 0.0))
+          continue;
         ClosestPoint c = closest_point_on_triangle(p, vertex(f, 0), vertex(f, 1), vertex(f, 2));
         if (c.distance_squared < best.distance_squared) {
           c.face = f;

@@ -30,7 +30,13 @@ class TriangleBvh {
   TriangleBvh(const std::vector<float>& positions, const std::vector<int32_t>& faces);
 
   /// The closest point over all triangles; face = -1 when there are none.
-  ClosestPoint closest(const Eigen::Vector3d& p) const;
+  ClosestPoint closest(const Eigen::Vector3d& p) const { return closest(p, nullptr); }
+  /// The closest point over the triangles that face the same side as `facing` (normal . facing
+  /// > 0; degenerate triangles face no side): the same surface, not the back of a thin sheet or
+  /// the other layer of a two-sided one. face = -1 when no triangle does.
+  ClosestPoint closest_facing(const Eigen::Vector3d& p, const Eigen::Vector3d& facing) const {
+    return closest(p, &facing);
+  }
   int32_t num_faces() const { return static_cast<int32_t>(faces_.size() / 3); }
 
  private:
@@ -40,6 +46,7 @@ class TriangleBvh {
     int32_t right = -1;          ///< child index (inner) or
     int32_t begin = 0, end = 0;  ///< range in order_ (leaf)
   };
+  ClosestPoint closest(const Eigen::Vector3d& p, const Eigen::Vector3d* facing) const;
   int32_t build(int32_t begin, int32_t end, const std::vector<Eigen::Vector3d>& centroids);
   Eigen::Vector3d vertex(int32_t f, int c) const {
     const int32_t v = faces_[3 * f + c];

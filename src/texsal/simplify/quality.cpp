@@ -18,6 +18,7 @@ struct Sample {
   Eigen::Vector3d p;
   int32_t face;
   Eigen::Vector3d bary;
+  bool vertex = false;  ///< a mesh vertex (on every face around it), not an area sample
 };
 
 Eigen::Vector3d pos(const TexturedMesh& m, int32_t f, int c) {
@@ -43,7 +44,7 @@ std::vector<Sample> sample_surface(const TexturedMesh& m, int64_t n, uint64_t se
       seen[v] = 1;
       Eigen::Vector3d b = Eigen::Vector3d::Zero();
       b[c] = 1;
-      out.push_back({pos(m, f, c), f, b});
+      out.push_back({pos(m, f, c), f, b, true});
     }
   if (!(total > 0)) return out;
   std::mt19937_64 rng(seed);
@@ -117,8 +118,13 @@ QualityReport measure_quality(const TexturedMesh& input, const TexturedMesh& out
     const ClosestPoint cp = out_bvh.closest(s.p);
     dist_f[i] = std::sqrt(cp.distance_squared);
     if (weighted) w_f[i] = sal[s.face];
-    if (options.color) {
-      col[i] = (color_at(input, s.face, s.bary) - color_at(output, cp.face, cp.barycentric))
+    if (options.color && !s.vertex) {
+      // The same surface's colour: the closest point facing the sample's side (else any).
+      const Eigen::Vector3d n = (pos(input, s.face, 1) - pos(input, s.face, 0))
+                                    .cross(pos(input, s.face, 2) - pos(input, s.face, 0));
+      ClosestPoint cc = out_bvh.closest_facing(s.p, n);
+      if (cc.face < 0) cc = cp;
+      col[i] = (color_at(input, s.face, s.bary) - color_at(output, cc.face, cc.barycentric))
                    .cast<double>()
                    .squaredNorm();
     }
@@ -129,7 +135,9 @@ QualityReport measure_quality(const TexturedMesh& input, const TexturedMesh& out
     if (weighted) w_b[i] = sal[cp.face];
   });
   double sum2 = 0, wsum2 = 0, wsum = 0, csum = 0;
+  int64_t ncol = 0;
   for (size_t i = 0; i < fwd.size(); ++i) {
+    ncol += fwd[i].vertex ? 0 : 1;
     rep.forward_hausdorff = std::max(rep.forward_hausdorff, dist_f[i]);
     sum2 += dist_f[i] * dist_f[i];
     wsum2 += w_f[i] * dist_f[i] * dist_f[i];
@@ -154,7 +162,8 @@ QualityReport measure_quality(const TexturedMesh& input, const TexturedMesh& out
   } else {
     rep.weighted_hausdorff = 0.0;
   }
-  rep.color_rms = options.color ? std::sqrt(csum / (3.0 * static_cast<double>(fwd.size()))) : 0.0;
+  rep.color_rms =
+      options.color && ncol > 0 ? std::sqrt(csum / (3.0 * static_cast<double>(ncol))) : 0.0;
   return rep;
 }
 

@@ -29,9 +29,14 @@ struct QualityReport {
   /// weighted_rms = sqrt(sum s d^2 / sum s) / diagonal; weighted_hausdorff = max s d / diagonal.
   double weighted_rms = 0.0;
   double weighted_hausdorff = 0.0;
-  /// Texture colour error: at each input surface sample, the input's colour (material, uv,
-  /// bilinear) against the output's colour at the closest output point (its interpolated uv), RGB
-  /// in [0, 1] as stored (sRGB); per-channel RMS over the samples.
+  /// Texture colour error: at each area-uniform input sample, the input's colour (material, uv,
+  /// bilinear) against the output's colour at the closest output point facing the same side
+  /// (its interpolated uv; the closest of any side if none does), RGB in [0, 1] as stored (sRGB);
+  /// per-channel RMS over the samples. The vertex samples do not count: a vertex on a seam or a
+  /// material boundary has no one colour. The facing test keeps the back layer of a two-sided
+  /// sheet (the same positions, reversed) from answering for the front. So a mesh against
+  /// itself gives 0; without both rules IridescenceLamp gave 0.0186 and bulldog 0.0201, the
+  /// whole of what a simplified copy scored at 16K faces.
   double color_rms = 0.0;
   int64_t forward_samples = 0;
   int64_t backward_samples = 0;
