@@ -209,10 +209,10 @@ void print_row(const std::string& mesh, int64_t in_faces, const char* method, co
     std::snprintf(ratios, sizeof ratios, "| %15.3f | %16.3f |",
                   r.q.weighted_rms / plain->q.weighted_rms, r.q.hausdorff / plain->q.hausdorff);
   std::printf(
-      "| %-22s | %7lld | %-15s | %7lld | %8.1f | %6.2f | %7.3f | %7.3f | %7.3f | %6.4f %s\n",
+      "| %-22s | %7lld | %-15s | %7lld | %8.1f | %6.2f | %7.3f | %7.3f | %7.3f | %9.3f %s\n",
       mesh.c_str(), static_cast<long long>(in_faces), method, static_cast<long long>(r.faces),
       1e3 * r.seconds, in_faces / r.seconds / 1e6, 1e3 * r.q.hausdorff, 1e4 * r.q.rms,
-      1e4 * r.q.weighted_rms, r.q.color_rms, ratios);
+      1e4 * r.q.weighted_rms, 1e3 * r.q.color_rms, ratios);
 }
 
 struct Totals {
@@ -220,7 +220,7 @@ struct Totals {
   int n = 0, n_meshopt = 0;
   double in_faces = 0, seconds_plain = 0, seconds_sal = 0;
   // Rows (mesh x target) meeting each goal of issue 7.
-  int wrms_ok = 0, haus_ok = 0, both_ok = 0, color_ok = 0, target_ok = 0;
+  int wrms_ok = 0, haus_ok = 0, both_ok = 0, color_ok = 0, color_plain_ok = 0, target_ok = 0;
   int speed_plain_ok = 0, speed_sal_ok = 0;
   std::vector<double> mtris_plain, mtris_sal;
   std::vector<double> mtris_plain_8k, mtris_sal_8k;  // the 8K rows (the issue's speed goal)
@@ -339,6 +339,7 @@ void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t
   print_row(name, nf, "meshopt 0.18", mo);
   totals->color_vs_meshopt_sum += weighted.q.color_rms / mo.q.color_rms;
   totals->color_ok += weighted.q.color_rms <= mo.q.color_rms;
+  totals->color_plain_ok += plain.q.color_rms <= mo.q.color_rms;
   totals->time_vs_meshopt.push_back(weighted.seconds / mo.seconds);
   ++totals->n_meshopt;
 #endif
@@ -387,7 +388,7 @@ int main(int argc, char** argv) {
   };
   const char* header =
       "| mesh                   | in tris | method          | out     | ms       | Mtri/s | "
-      "Hausdorff e-3 | RMS e-4 | sal-RMS e-4 | colour | sal-RMS / plain | Hausdorff / plain |\n"
+      "Hausdorff e-3 | RMS e-4 | sal-RMS e-4 | colour e-3 | sal-RMS / plain | Hausdorff / plain |\n"
       "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   Totals totals;
   for (int64_t target : {8000, 16000}) {
@@ -426,9 +427,9 @@ int main(int argc, char** argv) {
       median(totals.time_vs_meshopt));
   std::printf(
       "goals met, rows of %d: sal-RMS(sal)/sal-RMS(plain) <= 0.7: %d; Hausdorff(sal)/"
-      "Hausdorff(plain) <= 1.3: %d; both: %d; colour(sal) <= meshopt: %d of %d; target within "
-      "1 %% (both texsal rows): %d; >= 1 Mtri/s: texsal %d, texsal+saliency %d\n",
+      "Hausdorff(plain) <= 1.3: %d; both: %d; colour(sal) <= meshopt: %d of %d (plain: %d); target "
+      "within 1 %% (both texsal rows): %d; >= 1 Mtri/s: texsal %d, texsal+saliency %d\n",
       totals.n, totals.wrms_ok, totals.haus_ok, totals.both_ok, totals.color_ok, totals.n_meshopt,
-      totals.target_ok, totals.speed_plain_ok, totals.speed_sal_ok);
+      totals.color_plain_ok, totals.target_ok, totals.speed_plain_ok, totals.speed_sal_ok);
   return 0;
 }
