@@ -74,10 +74,11 @@ struct SimplifyOptions {
   /// denser (25: 2.2x, 5x); the 1 keeps non-salient parts from being emptied.
   /// Default 24, the one strength of 8, 12 and 24 whose mean sal-RMS ratio on the bench stays
   /// under 0.7x. The joint goal (saliency-weighted RMS <= 0.7x plain with Hausdorff
-  /// <= 1.3x plain, at equal face count) holds on 5-6 of the 22 rows of
-  /// bench/simplify_bench.cpp for any of them, and for s^(2/3) instead of s: for a map as spread
-  /// out as the bench's it is out of reach on most shared meshes (the bench prints a
-  /// density-model bound per mesh; docs/simplify.md). For a narrower map it holds on most rows.
+  /// <= 1.3x plain, at equal face count) holds on 5-7 of the 22 rows of
+  /// bench/simplify_bench.cpp for any of them, for s^(2/3) instead of s, and for a floor
+  /// max(c, w_v): for a map as spread out as the bench's it is out of reach on most shared
+  /// meshes (the bench prints a density-model bound per mesh; docs/simplify.md). For a
+  /// head-sized map (sigma 0.1) it holds on 13.
   std::vector<float> saliency;
   double strength = kDefaultSaliencyStrength;
   /// Weight of UV against position in the quadric, with positions measured in bounding-box
