@@ -206,7 +206,7 @@ TEST(SimplifyTest, StopReasonSaysWhatIsLockedAndWhy) {
   EXPECT_NE(r.message.find("stopped at 12 faces (target 8, 50.0 % over)"), std::string::npos)
       << r.message;
   EXPECT_NE(r.message.find("8 are locked"), std::string::npos) << r.message;
-  EXPECT_EQ(r.message.find("unlocking the boundary"), std::string::npos) << r.message;
+  EXPECT_EQ(r.message.find("--unlock-boundary"), std::string::npos) << r.message;
   // A reached target leaves the detail empty.
   opt.target_faces = 12;
   EXPECT_EQ(simplify(in, opt).stop_detail.vertices, 0);
@@ -323,6 +323,21 @@ TEST(SimplifyTest, ValenceThreeVertexInsideATriangleGoes) {
   EXPECT_NEAR(face_normal(r.mesh, 0).z(), 1.0, 1e-6);  // the whole triangle, facing +z
 }
 
+TEST(SimplifyTest, AStopAtALockedBoundaryNamesTheOptionThatFreesIt) {
+  // An open strip: every vertex is on its boundary, so with boundaries locked nothing moves.
+  SimplifyOptions opt;
+  opt.target_faces = 2;
+  const TexturedMesh strip = test::open_strip(6);
+  SimplifyResult r = simplify(strip, opt);
+  EXPECT_EQ(r.stop_reason, StopReason::kNoValidCollapse);
+  EXPECT_GT(r.stop_detail.locked_boundary, 0);
+  EXPECT_NE(r.message.find("--unlock-boundary"), std::string::npos) << r.message;
+  opt.lock_boundary = false;
+  r = simplify(strip, opt);
+  EXPECT_LT(r.mesh.num_faces(), strip.num_faces()) << r.message;
+  EXPECT_EQ(r.message.find("--unlock-boundary"), std::string::npos) << r.message;
+}
+
 TEST(SimplifyTest, TetrahedronKeepsItsFourFaces) {
   // Any collapse of a tetrahedron leaves two faces on the same three vertices: all rejected.
   SimplifyOptions opt;
@@ -403,6 +418,9 @@ TEST(SimplifyTest, SharedMeshesReachTheTargetWithinOnePercentOrSayWhy) {
       EXPECT_EQ(r.stop_reason, StopReason::kNoValidCollapse) << rel;
       EXPECT_NE(r.message.find("stopped at"), std::string::npos) << rel << ": " << r.message;
       EXPECT_GT(got, want) << rel;  // it never overshoots
+      // Vertices locked on an open boundary: the message names the option that frees them.
+      const bool boundary = r.stop_detail.locked_boundary + r.stop_detail.locked_both > 0;
+      EXPECT_EQ(r.message.find("--unlock-boundary") != std::string::npos, boundary) << rel;
     } else {
       EXPECT_EQ(r.stop_reason, StopReason::kTargetReached) << rel << ": " << r.message;
     }

@@ -1520,7 +1520,7 @@ void Simplifier::output(int64_t target) {
         static_cast<long long>(d.edges), static_cast<long long>(d.edges_locked),
         static_cast<long long>(d.edges_constrained), static_cast<long long>(d.edges_invalid),
         opt_.lock_boundary && d.locked_boundary + d.locked_both > 0
-            ? " (unlocking the boundary lets its vertices slide)"
+            ? " (lock_boundary = false, the CLI's --unlock-boundary, lets its vertices slide)"
             : "");
   }
   result_->message = buf;
