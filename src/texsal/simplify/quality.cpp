@@ -119,10 +119,13 @@ QualityReport measure_quality(const TexturedMesh& input, const TexturedMesh& out
     dist_f[i] = std::sqrt(cp.distance_squared);
     if (weighted) w_f[i] = sal[s.face];
     if (options.color && !s.vertex) {
-      // The same surface's colour: the closest point facing the sample's side (else any).
+      // The same surface's colour: the closest point facing the sample's side (else any). The
+      // closest point is it when its face faces that side (the common case: one query).
       const Eigen::Vector3d n = (pos(input, s.face, 1) - pos(input, s.face, 0))
                                     .cross(pos(input, s.face, 2) - pos(input, s.face, 0));
-      ClosestPoint cc = out_bvh.closest_facing(s.p, n);
+      const Eigen::Vector3d n_out = (pos(output, cp.face, 1) - pos(output, cp.face, 0))
+                                        .cross(pos(output, cp.face, 2) - pos(output, cp.face, 0));
+      ClosestPoint cc = n_out.dot(n) > 0.0 ? cp : out_bvh.closest_facing(s.p, n);
       if (cc.face < 0) cc = cp;
       col[i] = (color_at(input, s.face, s.bary) - color_at(output, cc.face, cc.barycentric))
                    .cast<double>()
