@@ -25,13 +25,18 @@ Eigen::Vector3d pos(const TexturedMesh& m, int32_t f, int c) {
   return m.position(m.faces[3 * f + c]).cast<double>();
 }
 
+// Face f's normal times twice its area (the side it faces, by its winding).
+Eigen::Vector3d area_normal(const TexturedMesh& m, int32_t f) {
+  return (pos(m, f, 1) - pos(m, f, 0)).cross(pos(m, f, 2) - pos(m, f, 0));
+}
+
 // Every vertex (as a sample of one of its faces) plus `n` area-uniform samples.
 std::vector<Sample> sample_surface(const TexturedMesh& m, int64_t n, uint64_t seed) {
   const int32_t nf = m.num_faces();
   std::vector<double> cdf(nf);
   double total = 0;
   for (int32_t f = 0; f < nf; ++f) {
-    total += 0.5 * (pos(m, f, 1) - pos(m, f, 0)).cross(pos(m, f, 2) - pos(m, f, 0)).norm();
+    total += 0.5 * area_normal(m, f).norm();
     cdf[f] = total;
   }
   std::vector<Sample> out;
@@ -121,11 +126,9 @@ QualityReport measure_quality(const TexturedMesh& input, const TexturedMesh& out
     if (options.color && !s.vertex) {
       // The same surface's colour: the closest point facing the sample's side (else any). The
       // closest point is it when its face faces that side (the common case: one query).
-      const Eigen::Vector3d n = (pos(input, s.face, 1) - pos(input, s.face, 0))
-                                    .cross(pos(input, s.face, 2) - pos(input, s.face, 0));
-      const Eigen::Vector3d n_out = (pos(output, cp.face, 1) - pos(output, cp.face, 0))
-                                        .cross(pos(output, cp.face, 2) - pos(output, cp.face, 0));
-      ClosestPoint cc = n_out.dot(n) > 0.0 ? cp : out_bvh.closest_facing(s.p, n);
+      const Eigen::Vector3d n = area_normal(input, s.face);
+      ClosestPoint cc =
+          area_normal(output, cp.face).dot(n) > 0.0 ? cp : out_bvh.closest_facing(s.p, n);
       if (cc.face < 0) cc = cp;
       col[i] = (color_at(input, s.face, s.bary) - color_at(output, cc.face, cc.barycentric))
                    .cast<double>()
