@@ -424,6 +424,11 @@ class Simplifier {
   HeapEntry entry(double cost, int32_t a, int32_t b) const {
     return {cost, a, b, version_[a], version_[b]};
   }
+  /// Whether a queued entry still stands: neither vertex changed since, nor went away.
+  bool live(const HeapEntry& e) const {
+    return version_[e.a] == e.va && version_[e.b] == e.vb && !vertex_faces_[e.a].empty() &&
+           !vertex_faces_[e.b].empty();
+  }
   /// Whether lane may collapse edges at v: in the last phase any vertex; in the first, the free
   /// vertices of its part (not on a cut between parts).
   bool in_lane(const Lane& lane, int32_t v) const {
@@ -1215,9 +1220,7 @@ int64_t Simplifier::collapse_loop(Lane& lane, int64_t max_removed, double max_co
   while (!lane.empty() && lane.removed < max_removed && !lane.stuck &&
          lane.top_cost() <= max_cost) {
     const HeapEntry e = lane.pop();
-    if (version_[e.a] != e.va || version_[e.b] != e.vb) continue;  // superseded
-    if (vertex_faces_[e.a].empty() || vertex_faces_[e.b].empty()) continue;
-    if (!evaluate(e.a, e.b, &c, sc)) continue;
+    if (!live(e) || !evaluate(e.a, e.b, &c, sc)) continue;
     bool ok = valid(c, sc);
     if (!ok && c.optimal) segment_alternatives(&c, sc);
     // The best placement is invalid: try the others in cost order; one that costs more than the
@@ -1370,10 +1373,6 @@ void Simplifier::queue_from_parts() {
   all.sorted.clear();
   all.sorted_next = 0;
   all.heap.clear();
-  auto live = [&](const HeapEntry& e) {
-    return version_[e.a] == e.va && version_[e.b] == e.vb && !vertex_faces_[e.a].empty() &&
-           !vertex_faces_[e.b].empty();
-  };
   Collapse c;
   Scratch& sc = scratch_[0];
   for (int p = 0; p < opt_.parts; ++p) {
