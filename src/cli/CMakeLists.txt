@@ -41,6 +41,8 @@ endif()
 
 function(texsal_cli_executable name with_torch)
   add_executable(${name} ${_cli_per_binary} $<TARGET_OBJECTS:texsal_cli_common>)
+  # `texsal --version` prints the project() version (CHANGELOG.md's newest release).
+  target_compile_definitions(${name} PRIVATE TEXSAL_VERSION="${PROJECT_VERSION}")
   target_link_libraries(${name} PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
   foreach(module ${_cli_modules})
     target_link_libraries(${name} PRIVATE texsal::${module})

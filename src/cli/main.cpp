@@ -13,6 +13,10 @@
 #include "cli/commands.h"
 #include "texsal/mesh/error.h"
 
+#ifndef TEXSAL_VERSION
+#error "TEXSAL_VERSION must be defined by the build (src/cli/CMakeLists.txt)"
+#endif
+
 namespace texsal::cli {
 std::vector<CommandEntry>& command_registry() {
   static std::vector<CommandEntry> registry;
@@ -46,7 +50,7 @@ int main(int argc, char** argv) {
   texsal::cli::g_argv = argv;
   CLI::App app{"texsal: visual saliency on textured 3D meshes"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "texsal 0.1.0");
+  app.set_version_flag("--version", std::string("texsal ") + TEXSAL_VERSION);
   auto& commands = texsal::cli::command_registry();
   std::stable_sort(commands.begin(), commands.end(),
                    [](const auto& a, const auto& b) { return a.order < b.order; });
