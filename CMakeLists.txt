@@ -54,7 +54,7 @@ set(TEXSAL_SKIP_MODULES "" CACHE STRING "Module folders not to build (a develope
 
 # Module graph (DESIGN.md): mesh <- texture <- raycast <- gaze / saliency / simplify <- nn <- cli.
 # Every module folder with a CMakeLists.txt is built (nn only with TEXSAL_WITH_TORCH).
-set(TEXSAL_MODULES mesh texture raycast gaze saliency simplify render)
+set(TEXSAL_MODULES util mesh texture raycast gaze saliency simplify render)
 set(TEXSAL_BUILT_MODULES)
 foreach(module ${TEXSAL_MODULES})
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/texsal/${module}/CMakeLists.txt" AND

@@ -34,8 +34,8 @@
 #include "texsal/gaze/simulator.h"
 #include "texsal/mesh/geometry.h"
 #include "texsal/mesh/mesh_io.h"
-#include "texsal/raycast/parallel.h"
 #include "texsal/raycast/scene.h"
+#include "texsal/util/parallel.h"
 
 using namespace texsal;
 

@@ -20,8 +20,8 @@
 #include "texsal/mesh/atomic_file.h"
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/mesh_io.h"
-#include "texsal/raycast/parallel.h"
 #include "texsal/saliency/face_values.h"
+#include "texsal/util/parallel.h"
 
 namespace texsal::cli {
 

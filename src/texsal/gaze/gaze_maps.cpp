@@ -5,7 +5,7 @@
 #include <mutex>
 
 #include "texsal/mesh/error.h"
-#include "texsal/raycast/parallel.h"
+#include "texsal/util/parallel.h"
 
 namespace texsal {
 

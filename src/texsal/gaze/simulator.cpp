@@ -8,8 +8,8 @@
 #include "texsal/gaze/ivt.h"
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/geometry.h"
-#include "texsal/raycast/parallel.h"
 #include "texsal/raycast/scene.h"
+#include "texsal/util/parallel.h"
 
 namespace texsal {
 

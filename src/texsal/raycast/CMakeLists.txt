@@ -1,2 +1,3 @@
 find_package(embree 3 REQUIRED)
-texsal_add_module(raycast DEPS texsal::mesh texsal::texture embree PRIVATE_DEPS Threads::Threads)
+# texsal::util is public: the modules above raycast (gaze, the CLI, benches) use its threads too.
+texsal_add_module(raycast DEPS texsal::mesh texsal::texture texsal::util embree)

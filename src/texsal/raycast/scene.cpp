@@ -6,7 +6,7 @@
 #include <utility>
 
 #include "texsal/mesh/error.h"
-#include "texsal/raycast/parallel.h"
+#include "texsal/util/parallel.h"
 
 namespace texsal {
 

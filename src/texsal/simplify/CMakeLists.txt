@@ -1,1 +1,1 @@
-texsal_add_module(simplify DEPS texsal::mesh texsal::texture texsal::raycast)
+texsal_add_module(simplify DEPS texsal::mesh texsal::texture texsal::util)

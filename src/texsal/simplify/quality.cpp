@@ -6,9 +6,9 @@
 #include <random>
 
 #include "texsal/mesh/error.h"
-#include "texsal/raycast/parallel.h"
 #include "texsal/simplify/bvh.h"
 #include "texsal/texture/sampling.h"
+#include "texsal/util/parallel.h"
 
 namespace texsal {
 

@@ -16,8 +16,8 @@
 
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/weld.h"
-#include "texsal/raycast/parallel.h"
 #include "texsal/simplify/quadric.h"
+#include "texsal/util/parallel.h"
 
 namespace texsal {
 

@@ -1,4 +1,4 @@
-// raycast/parallel.h: parallel_chunks covers every index once; parallel_invoke runs both tasks
+// util/parallel.h: parallel_chunks covers every index once; parallel_invoke runs both tasks
 // and rethrows a task's exception only after the other has finished.
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-#include "texsal/raycast/parallel.h"
+#include "texsal/util/parallel.h"
 
 namespace texsal {
 namespace {

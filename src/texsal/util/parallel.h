@@ -1,4 +1,5 @@
 // A minimal parallel loop over index chunks on std::thread (no global pool, no global state).
+// Header-only (target texsal::util): any module may use it without linking Embree.
 #pragma once
 
 #include <algorithm>
