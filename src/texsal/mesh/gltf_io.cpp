@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -225,6 +226,12 @@ struct AccessorValues {
   double at(size_t i, int c) const { return values[i * components + c]; }
 };
 
+/// The accessor index of the primitive's attribute `name`, or -1 if it has none.
+int attribute_index(const tinygltf::Primitive& prim, const std::string& name) {
+  auto it = prim.attributes.find(name);
+  return it == prim.attributes.end() ? -1 : it->second;
+}
+
 WrapMode wrap_mode(int gl) {
   switch (gl) {
     case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE:
@@ -301,7 +308,57 @@ class GltfLoader {
   void build_materials(const std::vector<char>& used);
   int load_image(int gltf_image, const std::string& user, bool required);
   int default_material();
+  /// Appends one primitive of one instance to mesh_ (positions, UVs, colours, faces in index
+  /// order); skips point/line primitives. The declarations below are its steps, in run order.
   void emit_primitive(const Instance& inst, size_t prim_index);
+
+  /// Per vertex of a primitive: world position (#V x 3) and whether its transform mirrors.
+  struct WorldVertices {
+    std::vector<double> xyz;
+    std::vector<char> mirrored;
+  };
+  /// POSITION, checked to be a finite VEC3 accessor.
+  AccessorValues read_positions(const tinygltf::Primitive& prim, const std::string& where) const;
+  /// Throws unless accessor values `a` (attribute `what`) have one element per vertex (nv).
+  void check_count(const AccessorValues& a, size_t nv, const std::string& where,
+                   const std::string& what) const;
+  /// Adds the POSITION morph targets at their default weights (node weights override mesh's).
+  void apply_morph_targets(const Instance& inst, const tinygltf::Primitive& prim,
+                           const std::string& where, AccessorValues& pos) const;
+  /// The instance's world matrix, or rest-pose skinning (the skinned node's own transform
+  /// ignored, glTF 2.0 section 3.7.3.3), applied to pos; throws if a result is not finite.
+  WorldVertices world_vertices(const Instance& inst, const tinygltf::Primitive& prim,
+                               const std::string& where, const AccessorValues& pos) const;
+  /// Sets vertex i of `world` to m * pos[i] and its mirrored flag to det(m) < 0.
+  static void set_world_vertex(const Mat4& m, const AccessorValues& pos, size_t i,
+                               WorldVertices& world);
+  /// Per joint of skin `skin_index`: the joint node's global matrix * its inverse bind matrix.
+  std::vector<Mat4> joint_matrices(int skin_index) const;
+  /// Per vertex: the weight-normalised blend of joint matrices over every JOINTS_n/WEIGHTS_n
+  /// set, or the instance's world matrix for a vertex without positive weights.
+  std::vector<Mat4> skin_matrices(const Instance& inst, const tinygltf::Primitive& prim,
+                                  const std::string& where, size_t nv) const;
+  /// Adds weight * joint matrix of one JOINTS_set/WEIGHTS_set pair to blend, weight to total.
+  void add_joint_weights(int joints_index, int weights_index, int set, int skin,
+                         const std::vector<Mat4>& joint, const std::string& where,
+                         std::vector<Mat4>& blend, std::vector<double>& total) const;
+  /// The indices (or 0..nv-1 without an indices accessor), each checked to be < nv.
+  std::vector<uint32_t> primitive_indices(const tinygltf::Primitive& prim, const std::string& where,
+                                          size_t nv) const;
+  /// Triangles of a TRIANGLES / STRIP / FAN index list in index order (strip and fan triangles
+  /// that repeat an index dropped); warns about trailing TRIANGLES indices.
+  std::vector<std::array<uint32_t, 3>> triangulate(const std::vector<uint32_t>& idx, int mode,
+                                                   const std::string& where);
+  /// The primitive's material (checked), or the "default" one; *set = the TEXCOORD_n it uses.
+  int primitive_material(const tinygltf::Primitive& prim, const std::string& where, int* set);
+  /// Appends TEXCOORD_set (v flipped to point up) to mesh_.uvs; returns its first uv index.
+  int32_t append_uvs(int uv_index, int set, const std::string& where, size_t nv);
+  /// Appends COLOR_0 (clamped to [0, 1], alpha dropped), or white, to colors_.
+  void append_colors(const tinygltf::Primitive& prim, const std::string& where, size_t nv);
+  /// Appends the triangles as faces (two corners swapped where mirrored), UVs and material.
+  void append_faces(const std::vector<std::array<uint32_t, 3>>& tris,
+                    const std::vector<char>& mirrored, int32_t base_v, int32_t base_uv,
+                    int material);
 
   struct Bytes {
     const uint8_t* data;
@@ -820,9 +877,7 @@ std::vector<uint32_t> GltfLoader::read_indices(int index, const std::string& whe
 }
 
 void GltfLoader::emit_primitive(const Instance& inst, size_t prim_index) {
-  const tinygltf::Mesh& gmesh = model_.meshes[inst.mesh];
-  const tinygltf::Primitive& prim = gmesh.primitives[prim_index];
-  const tinygltf::Node& node = model_.nodes[inst.node];
+  const tinygltf::Primitive& prim = model_.meshes[inst.mesh].primitives[prim_index];
   const std::string where = "mesh " + num(inst.mesh) + " primitive " + num(prim_index);
   const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
   if (mode < TINYGLTF_MODE_TRIANGLES) {
@@ -831,17 +886,40 @@ void GltfLoader::emit_primitive(const Instance& inst, size_t prim_index) {
   }
   if (mode > TINYGLTF_MODE_TRIANGLE_FAN) fail(where, "unknown mode " + num(mode));
 
-  auto attribute = [&](const std::string& name) {
-    auto it = prim.attributes.find(name);
-    return it == prim.attributes.end() ? -1 : it->second;
-  };
-  const int pos_index = attribute("POSITION");
+  // Each step validates what it reads before the next step runs: errors come in a fixed order.
+  AccessorValues pos = read_positions(prim, where);
+  apply_morph_targets(inst, prim, where, pos);
+  const WorldVertices world = world_vertices(inst, prim, where, pos);
+  const std::vector<std::array<uint32_t, 3>> tris =
+      triangulate(primitive_indices(prim, where, pos.count), mode, where);
+  int set = 0;
+  const int material = primitive_material(prim, where, &set);
+  const int uv_index = attribute_index(prim, "TEXCOORD_" + num(set));
+  if (uv_index < 0 && set != 0) {
+    warn(where + ": its material uses TEXCOORD_" + num(set) +
+         ", which the primitive lacks; no UVs");
+  }
+
+  const size_t nv = pos.count;
+  const int32_t base_v = static_cast<int32_t>(mesh_.positions.size() / 3);
+  if (static_cast<uint64_t>(base_v) + nv >
+      static_cast<uint64_t>(std::numeric_limits<int32_t>::max())) {
+    fail(where, "the mesh has more than 2^31 vertices");
+  }
+  for (double x : world.xyz) mesh_.positions.push_back(static_cast<float>(x));
+  const int32_t base_uv = uv_index < 0 ? kNone : append_uvs(uv_index, set, where, nv);
+  append_colors(prim, where, nv);
+  append_faces(tris, world.mirrored, base_v, base_uv, material);
+}
+
+AccessorValues GltfLoader::read_positions(const tinygltf::Primitive& prim,
+                                          const std::string& where) const {
+  const int pos_index = attribute_index(prim, "POSITION");
   if (pos_index < 0) fail(where, "has no POSITION attribute");
   AccessorValues pos = read_accessor(pos_index, where + " POSITION");
   if (pos.components != 3 || model_.accessors[pos_index].type != TINYGLTF_TYPE_VEC3) {
     fail(where + " POSITION (accessor " + num(pos_index) + ")", "must be VEC3");
   }
-  const size_t nv = pos.count;
   for (size_t i = 0; i < pos.values.size(); ++i) {
     if (!std::isfinite(pos.values[i])) {
       fail(where + " POSITION (accessor " + num(pos_index) + ")",
@@ -849,107 +927,140 @@ void GltfLoader::emit_primitive(const Instance& inst, size_t prim_index) {
                " has a non-finite coordinate (nan or inf); fix or re-export the mesh");
     }
   }
-  auto same_count = [&](const AccessorValues& a, const std::string& what) {
-    if (a.count != nv) {
-      fail(where + " " + what, "has " + num(a.count) + " elements but POSITION has " + num(nv));
-    }
-  };
+  return pos;
+}
 
-  // Morph targets at their default weights (node weights override mesh weights).
+void GltfLoader::check_count(const AccessorValues& a, size_t nv, const std::string& where,
+                             const std::string& what) const {
+  if (a.count != nv) {
+    fail(where + " " + what, "has " + num(a.count) + " elements but POSITION has " + num(nv));
+  }
+}
+
+void GltfLoader::apply_morph_targets(const Instance& inst, const tinygltf::Primitive& prim,
+                                     const std::string& where, AccessorValues& pos) const {
+  const tinygltf::Mesh& gmesh = model_.meshes[inst.mesh];
+  const tinygltf::Node& node = model_.nodes[inst.node];
   const std::vector<double>& weights = node.weights.empty() ? gmesh.weights : node.weights;
   for (size_t t = 0; t < prim.targets.size() && t < weights.size(); ++t) {
     auto it = prim.targets[t].find("POSITION");
     if (weights[t] == 0.0 || it == prim.targets[t].end()) continue;
     const AccessorValues d =
         read_accessor(it->second, where + " morph target " + num(t) + " POSITION");
-    same_count(d, "morph target " + num(t) + " POSITION");
+    check_count(d, pos.count, where, "morph target " + num(t) + " POSITION");
     if (d.components != 3) fail(where + " morph target " + num(t), "POSITION must be VEC3");
     for (size_t i = 0; i < pos.values.size(); ++i) pos.values[i] += weights[t] * d.values[i];
   }
+}
 
-  // World positions: the node's world matrix, or rest-pose linear blend skinning, where the
-  // skinned mesh node's own transform is ignored (glTF 2.0 section 3.7.3.3).
-  std::vector<double> world(nv * 3);
-  std::vector<char> mirrored(nv, 0);
-  const bool skinned = node.skin >= 0 && attribute("JOINTS_0") >= 0 && attribute("WEIGHTS_0") >= 0;
+GltfLoader::WorldVertices GltfLoader::world_vertices(const Instance& inst,
+                                                     const tinygltf::Primitive& prim,
+                                                     const std::string& where,
+                                                     const AccessorValues& pos) const {
+  const tinygltf::Node& node = model_.nodes[inst.node];
+  const bool skinned = node.skin >= 0 && attribute_index(prim, "JOINTS_0") >= 0 &&
+                       attribute_index(prim, "WEIGHTS_0") >= 0;
+  const size_t nv = pos.count;
+  WorldVertices world;
+  world.xyz.resize(nv * 3);
+  world.mirrored.assign(nv, 0);
   if (skinned) {
-    if (node.skin >= static_cast<int>(model_.skins.size())) {
-      fail("node " + num(inst.node), "refers to skin " + num(node.skin) + " which does not exist");
-    }
-    const tinygltf::Skin& skin = model_.skins[node.skin];
-    const std::string swhere = "skin " + num(node.skin);
-    std::vector<Mat4> joint(skin.joints.size(), Mat4::Identity());
-    AccessorValues ibm;
-    if (skin.inverseBindMatrices >= 0) {
-      ibm = read_accessor(skin.inverseBindMatrices, swhere + " inverseBindMatrices");
-      if (ibm.components != 16 || ibm.count < skin.joints.size()) {
-        fail(swhere, "inverseBindMatrices must be one MAT4 per joint");
-      }
-    }
-    for (size_t j = 0; j < skin.joints.size(); ++j) {
-      const int jn = skin.joints[j];
-      if (jn < 0 || jn >= static_cast<int>(model_.nodes.size())) {
-        fail(swhere, "joint " + num(j) + " refers to node " + num(jn) + " which does not exist");
-      }
-      Mat4 inv = Mat4::Identity();
-      if (ibm.count) {
-        for (int k = 0; k < 16; ++k) inv(k % 4, k / 4) = ibm.at(j, k);
-      }
-      joint[j] = global_matrix(jn) * inv;
-    }
-    std::vector<Mat4> blend(nv, Mat4::Zero());
-    std::vector<double> total(nv, 0.0);
-    for (int set = 0;; ++set) {
-      const int ji = attribute("JOINTS_" + num(set)), wi = attribute("WEIGHTS_" + num(set));
-      if (ji < 0 || wi < 0) break;
-      const AccessorValues js = read_accessor(ji, where + " JOINTS_" + num(set));
-      const AccessorValues ws = read_accessor(wi, where + " WEIGHTS_" + num(set));
-      same_count(js, "JOINTS_" + num(set));
-      same_count(ws, "WEIGHTS_" + num(set));
-      if (js.components != 4 || ws.components != 4)
-        fail(where, "JOINTS_n and WEIGHTS_n must be VEC4");
-      for (size_t i = 0; i < nv; ++i) {
-        for (int k = 0; k < 4; ++k) {
-          const double w = ws.at(i, k);
-          if (!(w > 0.0)) continue;
-          const double j = js.at(i, k);
-          if (j < 0 || j >= static_cast<double>(joint.size())) {
-            fail(where + " JOINTS_" + num(set), "vertex " + num(i) + " uses joint " +
-                                                    num(static_cast<size_t>(j)) + " but skin " +
-                                                    num(node.skin) + " has " + num(joint.size()));
-          }
-          blend[i] += w * joint[static_cast<size_t>(j)];
-          total[i] += w;
-        }
-      }
-    }
-    for (size_t i = 0; i < nv; ++i) {
-      const Mat4 m = total[i] > 0.0 ? Mat4(blend[i] / total[i]) : inst.world;
-      const Eigen::Vector4d p = m * Eigen::Vector4d(pos.at(i, 0), pos.at(i, 1), pos.at(i, 2), 1.0);
-      world[3 * i] = p.x();
-      world[3 * i + 1] = p.y();
-      world[3 * i + 2] = p.z();
-      mirrored[i] = m.block<3, 3>(0, 0).determinant() < 0.0;
-    }
+    const std::vector<Mat4> blend = skin_matrices(inst, prim, where, nv);
+    for (size_t i = 0; i < nv; ++i) set_world_vertex(blend[i], pos, i, world);
   } else {
-    const bool flip = inst.world.block<3, 3>(0, 0).determinant() < 0.0;
-    for (size_t i = 0; i < nv; ++i) {
-      const Eigen::Vector4d p =
-          inst.world * Eigen::Vector4d(pos.at(i, 0), pos.at(i, 1), pos.at(i, 2), 1.0);
-      world[3 * i] = p.x();
-      world[3 * i + 1] = p.y();
-      world[3 * i + 2] = p.z();
-      mirrored[i] = flip;
-    }
+    for (size_t i = 0; i < nv; ++i) set_world_vertex(inst.world, pos, i, world);
   }
-  for (size_t i = 0; i < world.size(); ++i) {
-    if (!std::isfinite(static_cast<float>(world[i]))) {
+  for (size_t i = 0; i < world.xyz.size(); ++i) {
+    if (!std::isfinite(static_cast<float>(world.xyz[i]))) {
       fail(where + " in node " + num(inst.node),
            "vertex " + num(i / 3) + " is not finite after the node transform; fix the node matrix");
     }
   }
+  return world;
+}
 
-  // Triangles.
+void GltfLoader::set_world_vertex(const Mat4& m, const AccessorValues& pos, size_t i,
+                                  WorldVertices& world) {
+  const Eigen::Vector4d p = m * Eigen::Vector4d(pos.at(i, 0), pos.at(i, 1), pos.at(i, 2), 1.0);
+  world.xyz[3 * i] = p.x();
+  world.xyz[3 * i + 1] = p.y();
+  world.xyz[3 * i + 2] = p.z();
+  world.mirrored[i] = m.block<3, 3>(0, 0).determinant() < 0.0;
+}
+
+std::vector<Mat4> GltfLoader::joint_matrices(int skin_index) const {
+  const tinygltf::Skin& skin = model_.skins[skin_index];
+  const std::string swhere = "skin " + num(skin_index);
+  std::vector<Mat4> joint(skin.joints.size(), Mat4::Identity());
+  AccessorValues ibm;
+  if (skin.inverseBindMatrices >= 0) {
+    ibm = read_accessor(skin.inverseBindMatrices, swhere + " inverseBindMatrices");
+    if (ibm.components != 16 || ibm.count < skin.joints.size()) {
+      fail(swhere, "inverseBindMatrices must be one MAT4 per joint");
+    }
+  }
+  for (size_t j = 0; j < skin.joints.size(); ++j) {
+    const int jn = skin.joints[j];
+    if (jn < 0 || jn >= static_cast<int>(model_.nodes.size())) {
+      fail(swhere, "joint " + num(j) + " refers to node " + num(jn) + " which does not exist");
+    }
+    Mat4 inv = Mat4::Identity();
+    if (ibm.count) {
+      for (int k = 0; k < 16; ++k) inv(k % 4, k / 4) = ibm.at(j, k);
+    }
+    joint[j] = global_matrix(jn) * inv;
+  }
+  return joint;
+}
+
+std::vector<Mat4> GltfLoader::skin_matrices(const Instance& inst, const tinygltf::Primitive& prim,
+                                            const std::string& where, size_t nv) const {
+  const tinygltf::Node& node = model_.nodes[inst.node];
+  if (node.skin >= static_cast<int>(model_.skins.size())) {
+    fail("node " + num(inst.node), "refers to skin " + num(node.skin) + " which does not exist");
+  }
+  const std::vector<Mat4> joint = joint_matrices(node.skin);
+  std::vector<Mat4> blend(nv, Mat4::Zero());
+  std::vector<double> total(nv, 0.0);
+  for (int set = 0;; ++set) {
+    const int ji = attribute_index(prim, "JOINTS_" + num(set));
+    const int wi = attribute_index(prim, "WEIGHTS_" + num(set));
+    if (ji < 0 || wi < 0) break;
+    add_joint_weights(ji, wi, set, node.skin, joint, where, blend, total);
+  }
+  for (size_t i = 0; i < nv; ++i) {
+    blend[i] = total[i] > 0.0 ? Mat4(blend[i] / total[i]) : inst.world;
+  }
+  return blend;
+}
+
+void GltfLoader::add_joint_weights(int joints_index, int weights_index, int set, int skin,
+                                   const std::vector<Mat4>& joint, const std::string& where,
+                                   std::vector<Mat4>& blend, std::vector<double>& total) const {
+  const size_t nv = blend.size();
+  const AccessorValues js = read_accessor(joints_index, where + " JOINTS_" + num(set));
+  const AccessorValues ws = read_accessor(weights_index, where + " WEIGHTS_" + num(set));
+  check_count(js, nv, where, "JOINTS_" + num(set));
+  check_count(ws, nv, where, "WEIGHTS_" + num(set));
+  if (js.components != 4 || ws.components != 4) fail(where, "JOINTS_n and WEIGHTS_n must be VEC4");
+  for (size_t i = 0; i < nv; ++i) {
+    for (int k = 0; k < 4; ++k) {
+      const double w = ws.at(i, k);
+      if (!(w > 0.0)) continue;
+      const double j = js.at(i, k);
+      if (j < 0 || j >= static_cast<double>(joint.size())) {
+        fail(where + " JOINTS_" + num(set), "vertex " + num(i) + " uses joint " +
+                                                num(static_cast<size_t>(j)) + " but skin " +
+                                                num(skin) + " has " + num(joint.size()));
+      }
+      blend[i] += w * joint[static_cast<size_t>(j)];
+      total[i] += w;
+    }
+  }
+}
+
+std::vector<uint32_t> GltfLoader::primitive_indices(const tinygltf::Primitive& prim,
+                                                    const std::string& where, size_t nv) const {
   std::vector<uint32_t> idx;
   if (prim.indices >= 0) {
     idx = read_indices(prim.indices, where + " indices");
@@ -964,6 +1075,11 @@ void GltfLoader::emit_primitive(const Instance& inst, size_t prim_index) {
     idx.resize(nv);
     for (size_t i = 0; i < nv; ++i) idx[i] = static_cast<uint32_t>(i);
   }
+  return idx;
+}
+
+std::vector<std::array<uint32_t, 3>> GltfLoader::triangulate(const std::vector<uint32_t>& idx,
+                                                             int mode, const std::string& where) {
   std::vector<std::array<uint32_t, 3>> tris;
   if (mode == TINYGLTF_MODE_TRIANGLES) {
     tris.reserve(idx.size() / 3);
@@ -982,67 +1098,59 @@ void GltfLoader::emit_primitive(const Instance& inst, size_t prim_index) {
       if (t[0] != t[1] && t[1] != t[2] && t[0] != t[2]) tris.push_back(t);
     }
   }
+  return tris;
+}
 
-  // Material and its UV set.
-  int material = kNone;
-  int set = 0;
-  if (prim.material >= 0) {
-    if (prim.material >= static_cast<int>(model_.materials.size())) {
-      fail(where, "refers to material " + num(prim.material) + " but the file has " +
-                      num(model_.materials.size()) + " materials");
+int GltfLoader::primitive_material(const tinygltf::Primitive& prim, const std::string& where,
+                                   int* set) {
+  if (prim.material < 0) return default_material();
+  if (prim.material >= static_cast<int>(model_.materials.size())) {
+    fail(where, "refers to material " + num(prim.material) + " but the file has " +
+                    num(model_.materials.size()) + " materials");
+  }
+  *set = texcoord_set_[prim.material];
+  return prim.material;
+}
+
+int32_t GltfLoader::append_uvs(int uv_index, int set, const std::string& where, size_t nv) {
+  const AccessorValues uv = read_accessor(uv_index, where + " TEXCOORD_" + num(set));
+  check_count(uv, nv, where, "TEXCOORD_" + num(set));
+  if (uv.components != 2) fail(where + " TEXCOORD_" + num(set), "must be VEC2");
+  const int32_t base_uv = static_cast<int32_t>(mesh_.uvs.size() / 2);
+  for (size_t i = 0; i < nv; ++i) {
+    const double u = uv.at(i, 0), v = uv.at(i, 1);
+    if (!std::isfinite(u) || !std::isfinite(v)) {
+      fail(where + " TEXCOORD_" + num(set),
+           "vertex " + num(i) + " has a non-finite texture coordinate");
     }
-    material = prim.material;
-    set = texcoord_set_[material];
-  } else {
-    material = default_material();
+    mesh_.uvs.push_back(static_cast<float>(u));
+    mesh_.uvs.push_back(static_cast<float>(1.0 - v));  // glTF v points down; texsal v points up
   }
-  int uv_index = attribute("TEXCOORD_" + num(set));
-  if (uv_index < 0 && set != 0) {
-    warn(where + ": its material uses TEXCOORD_" + num(set) +
-         ", which the primitive lacks; no UVs");
-  }
+  return base_uv;
+}
 
-  const int32_t base_v = static_cast<int32_t>(mesh_.positions.size() / 3);
-  if (static_cast<uint64_t>(base_v) + nv >
-      static_cast<uint64_t>(std::numeric_limits<int32_t>::max())) {
-    fail(where, "the mesh has more than 2^31 vertices");
-  }
-  for (double x : world) mesh_.positions.push_back(static_cast<float>(x));
-
-  int32_t base_uv = kNone;
-  if (uv_index >= 0) {
-    const AccessorValues uv = read_accessor(uv_index, where + " TEXCOORD_" + num(set));
-    same_count(uv, "TEXCOORD_" + num(set));
-    if (uv.components != 2) fail(where + " TEXCOORD_" + num(set), "must be VEC2");
-    base_uv = static_cast<int32_t>(mesh_.uvs.size() / 2);
-    for (size_t i = 0; i < nv; ++i) {
-      const double u = uv.at(i, 0), v = uv.at(i, 1);
-      if (!std::isfinite(u) || !std::isfinite(v)) {
-        fail(where + " TEXCOORD_" + num(set),
-             "vertex " + num(i) + " has a non-finite texture coordinate");
-      }
-      mesh_.uvs.push_back(static_cast<float>(u));
-      mesh_.uvs.push_back(static_cast<float>(1.0 - v));  // glTF v points down; texsal v points up
-    }
-  }
-
-  const int color_index = attribute("COLOR_0");
-  if (color_index >= 0) {
-    const AccessorValues col = read_accessor(color_index, where + " COLOR_0");
-    same_count(col, "COLOR_0");
-    if (col.components != 3 && col.components != 4)
-      fail(where + " COLOR_0", "must be VEC3 or VEC4");
-    for (size_t i = 0; i < nv; ++i) {
-      for (int c = 0; c < 3; ++c) {
-        const double x = col.at(i, c);
-        colors_.push_back(std::isfinite(x) ? static_cast<float>(std::clamp(x, 0.0, 1.0)) : 1.f);
-      }
-    }
-    any_colors_ = true;
-  } else {
+void GltfLoader::append_colors(const tinygltf::Primitive& prim, const std::string& where,
+                               size_t nv) {
+  const int color_index = attribute_index(prim, "COLOR_0");
+  if (color_index < 0) {
     colors_.insert(colors_.end(), nv * 3, 1.f);
+    return;
   }
+  const AccessorValues col = read_accessor(color_index, where + " COLOR_0");
+  check_count(col, nv, where, "COLOR_0");
+  if (col.components != 3 && col.components != 4) fail(where + " COLOR_0", "must be VEC3 or VEC4");
+  for (size_t i = 0; i < nv; ++i) {
+    for (int c = 0; c < 3; ++c) {
+      const double x = col.at(i, c);
+      colors_.push_back(std::isfinite(x) ? static_cast<float>(std::clamp(x, 0.0, 1.0)) : 1.f);
+    }
+  }
+  any_colors_ = true;
+}
 
+void GltfLoader::append_faces(const std::vector<std::array<uint32_t, 3>>& tris,
+                              const std::vector<char>& mirrored, int32_t base_v, int32_t base_uv,
+                              int material) {
   for (const auto& t : tris) {
     // A mirroring transform turns counter-clockwise into clockwise: swap two corners back.
     const bool flip = mirrored[t[0]] + mirrored[t[1]] + mirrored[t[2]] >= 2;

@@ -19,7 +19,7 @@ namespace texsal {
 /// blend skinning with the nodes' own TRS, the skinned node's transform ignored, as glTF says);
 /// morph targets are applied at their default weights.
 ///
-/// Face order (DESIGN.md): scene root nodes in order, depth first (a node's mesh, then its
+/// Face order (docs/design.md): scene root nodes in order, depth first (a node's mesh, then its
 /// children in order), primitives in order, triangles in index order. Vertices are not shared
 /// across primitives or instances: each glTF vertex of each instance is one texsal vertex (weld
 /// later). `uvs` has one entry per glTF vertex, `face_uvs` = the face's vertex indices into them,
