@@ -215,209 +215,266 @@ void check_index(const std::string& path, int64_t line, int64_t idx, int64_t cou
   if (idx > count_so_far) forward.push_back({line, idx, kind});
 }
 
-ObjScan scan_obj(const std::string& path, const std::vector<uint8_t>& bytes) {
+/// Throws InvalidInputError if bytes hold a NUL: binary data, not OBJ text.
+void reject_binary(const std::string& path, const std::vector<uint8_t>& bytes) {
   if (const void* nul = bytes.empty() ? nullptr : std::memchr(bytes.data(), 0, bytes.size())) {
     const size_t offset = static_cast<const uint8_t*>(nul) - bytes.data();
     throw InvalidInputError(path + ": binary data (a NUL byte at offset " + std::to_string(offset) +
                             "): this is not a text Wavefront OBJ file; check the file, or "
                             "convert it to OBJ (or glTF/GLB with the right extension)");
   }
-  std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-  if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 BOM
+}
 
-  ObjScan scan;
-  scan.text.reserve(text.size() + 16);
-  std::vector<IndexCheck> forward;
-  std::vector<std::string_view> tokens;
-  std::vector<std::string_view> fields;
-  int32_t current_usemtl = -1;
+/// scan_obj's state: feed every line in order to scan_line, then take the result with finish().
+/// Each scan_* method validates one statement kind and throws "<file>:<line>: ..." errors.
+class ObjScanner {
+ public:
+  ObjScanner(const std::string& path, size_t text_size) : path_(path) {
+    scan_.text.reserve(text_size + 16);
+  }
 
-  for_each_line(text, [&](int64_t line, std::string_view raw) {
-    scan.num_lines = line;
-    std::string_view rest;
-    const std::string_view keyword = first_token(raw, &rest);
-    std::string_view emitted = raw;
-    std::string replaced;
-    const bool is_geometry = keyword == "v" || keyword == "vt" || keyword == "vn" || keyword == "f";
-    if (is_geometry) {
-      // Inline comments: tinyobjloader would read "#" as a (zero) index or number.
-      const size_t hash = raw.find('#');
-      if (hash != std::string_view::npos) {
-        emitted = raw.substr(0, hash);
-        rest = rest.substr(0, rest.find('#'));
-      }
+  /// Validates and counts one line, and appends its cleaned form to the text for tinyobjloader.
+  void scan_line(int64_t line, std::string_view raw);
+  /// Checks forward indices against the final counts and that there are faces; returns the scan.
+  ObjScan finish();
+
+ private:
+  /// "v x y z [w | r g b]": 3, 4 or 6 finite numbers.
+  void scan_vertex(int64_t line, std::string_view rest);
+  /// "vt u [v [w]]": 1 to 3 finite numbers.
+  void scan_texcoord(int64_t line, std::string_view rest);
+  /// "f c1 c2 c3 ...": 3 to kMaxCorners corners; records the face's line and usemtl.
+  void scan_face(int64_t line, std::string_view rest);
+  /// One corner v | v/vt | v//vn | v/vt/vn: integer indices, in range so far (or queued).
+  void scan_corner(int64_t line, std::string_view tok);
+  /// "mtllib file...": records the files and returns the line tinyobjloader gets instead.
+  std::string scan_mtllib(int64_t line, std::string_view rest);
+
+  const std::string& path_;
+  ObjScan scan_;
+  std::vector<IndexCheck> forward_;
+  std::vector<std::string_view> tokens_;
+  std::vector<std::string_view> fields_;
+  int32_t current_usemtl_ = -1;
+};
+
+void ObjScanner::scan_line(int64_t line, std::string_view raw) {
+  scan_.num_lines = line;
+  std::string_view rest;
+  const std::string_view keyword = first_token(raw, &rest);
+  std::string_view emitted = raw;
+  std::string replaced;
+  const bool is_geometry = keyword == "v" || keyword == "vt" || keyword == "vn" || keyword == "f";
+  if (is_geometry) {
+    // Inline comments: tinyobjloader would read "#" as a (zero) index or number.
+    const size_t hash = raw.find('#');
+    if (hash != std::string_view::npos) {
+      emitted = raw.substr(0, hash);
+      rest = rest.substr(0, rest.find('#'));
     }
-    if (keyword.empty() || keyword[0] == '#') {
-      // blank or comment
-    } else if (keyword == "v") {
-      split_tokens(rest, tokens);
-      const size_t n = tokens.size();
-      if (n != 3 && n != 4 && n != 6) {
-        throw InvalidInputError(at(path, line) + "vertex has " + std::to_string(n) +
-                                " numbers; expected 'v x y z', 'v x y z w' or 'v x y z r g b'" +
-                                (n < 3 ? " (the file may be truncated)" : "") +
-                                "; fix or re-export the file");
-      }
-      for (size_t k = 0; k < n; ++k) {
-        double x = 0;
-        if (!parse_number(tokens[k], &x)) {
-          throw InvalidInputError(at(path, line) + quote(tokens[k]) +
-                                  " is not a number in this vertex; fix or re-export the file");
-        }
-        if (!finite_float(x)) {
-          throw InvalidInputError(at(path, line) + "vertex " + std::to_string(scan.num_v + 1) +
-                                  " has a non-finite value " + quote(tokens[k]) +
-                                  " (nan, inf or beyond float range); fix or remove it");
-        }
-      }
-      ++scan.num_v;
-      if (n == 6) ++scan.num_colored_v;
-    } else if (keyword == "vt") {
-      split_tokens(rest, tokens);
-      if (tokens.empty() || tokens.size() > 3) {
-        throw InvalidInputError(
-            at(path, line) + "texture coordinate has " + std::to_string(tokens.size()) +
-            " numbers; expected 'vt u [v [w]]'" +
-            (tokens.empty() ? " (the file may be truncated)" : "") + "; fix or re-export the file");
-      }
-      for (const std::string_view tok : tokens) {
-        double x = 0;
-        if (!parse_number(tok, &x)) {
-          throw InvalidInputError(at(path, line) + quote(tok) +
-                                  " is not a number in this texture coordinate; fix or "
-                                  "re-export the file");
-        }
-        if (!finite_float(x)) {
-          throw InvalidInputError(at(path, line) + "texture coordinate " +
-                                  std::to_string(scan.num_vt + 1) + " has a non-finite value " +
-                                  quote(tok) + "; fix or remove it");
-        }
-      }
-      ++scan.num_vt;
-    } else if (keyword == "vn") {
-      ++scan.num_vn;  // normals are not used: values are not checked
-    } else if (keyword == "f") {
-      split_tokens(rest, tokens);
-      if (tokens.size() < 3) {
-        throw InvalidInputError(at(path, line) + "face has " + std::to_string(tokens.size()) +
-                                " corners but a face needs at least 3 (the file may be "
-                                "truncated); fix or remove the face");
-      }
-      if (tokens.size() > kMaxCorners) {
-        throw InvalidInputError(at(path, line) + "polygon with " + std::to_string(tokens.size()) +
-                                " corners; at most " + std::to_string(kMaxCorners) +
-                                " are supported: triangulate it in a modelling tool");
-      }
-      for (const std::string_view tok : tokens) {
-        // v | v/vt | v//vn | v/vt/vn
-        fields.clear();
-        size_t b = 0;
-        for (size_t i = 0; i <= tok.size(); ++i) {
-          if (i == tok.size() || tok[i] == '/') {
-            fields.push_back(tok.substr(b, i - b));
-            b = i + 1;
-          }
-        }
-        const bool shape_ok = fields.size() <= 3 && !fields[0].empty() &&
-                              !(fields.size() == 2 && fields[1].empty()) &&
-                              !(fields.size() == 3 && fields[2].empty());
-        int64_t idx[3] = {0, 0, 0};
-        bool ok = shape_ok;
-        for (size_t k = 0; ok && k < fields.size(); ++k) {
-          if (k == 1 && fields[1].empty()) continue;  // v//vn
-          ok = parse_index(fields[k], &idx[k]);
-        }
-        if (!ok) {
-          throw InvalidInputError(at(path, line) + "bad face corner " + quote(tok) +
-                                  "; expected v, v/vt, v//vn or v/vt/vn with integer indices "
-                                  "(the file may be truncated or corrupt)");
-        }
-        check_index(path, line, idx[0], scan.num_v, 'v', forward, tok);
-        if (fields.size() >= 2 && !fields[1].empty()) {
-          check_index(path, line, idx[1], scan.num_vt, 't', forward, tok);
-        }
-        if (fields.size() == 3) {
-          // Normals are unused: a bad normal index only warns, but 0 is a parse error.
-          if (idx[2] == 0) {
-            check_index(path, line, 0, scan.num_vn, 'n', forward, tok);
-          } else if (idx[2] < 0) {
-            if (scan.num_vn + idx[2] < 0 && scan.first_bad_vn_line == 0) {
-              scan.first_bad_vn_line = line;
-            }
-          } else if (idx[2] > scan.num_vn) {
-            forward.push_back({line, idx[2], 'n'});
-          }
-        }
-      }
-      scan.face_lines.push_back(line);
-      scan.face_usemtl.push_back(current_usemtl);
-    } else if (keyword == "usemtl") {
-      UsemtlStatement u;
-      u.line = line;
-      u.name = std::string(first_token(rest, nullptr));
-      scan.usemtls.push_back(std::move(u));
-      current_usemtl = static_cast<int32_t>(scan.usemtls.size()) - 1;
-    } else if (keyword == "mtllib") {
-      MtllibStatement m;
-      m.line = line;
-      const std::string whole = slashes(std::string(trim(rest)));
-      split_tokens(whole, tokens);
-      // A name with spaces is one file if a file of that name exists; otherwise split at spaces.
-      if (tokens.size() > 1 && !whole.empty()) {
-        std::error_code ec;
-        const fs::path obj_dir = fs::path(path).parent_path();
-        if (fs::is_regular_file(obj_dir / whole, ec) || fs::is_regular_file(whole, ec)) {
-          m.files.push_back(whole);
-        }
-      }
-      if (m.files.empty()) {
-        for (const std::string_view tok : tokens) m.files.emplace_back(tok);
-      }
-      if (m.files.empty()) {
-        warn(at(path, line) + "mtllib without a file name, ignored");
-        replaced = "#";
-      } else {
-        replaced = "mtllib " + std::string(kMtllibToken) + std::to_string(scan.mtllibs.size());
-        scan.mtllibs.push_back(std::move(m));
-      }
-      emitted = replaced;
-    } else if (ignored_keywords().count(keyword)) {
-      if (geometry_free_keywords().count(keyword)) ++scan.num_ignored;
-    } else {
-      if (scan.num_unknown++ == 0) {
-        scan.first_unknown_line = line;
-        scan.first_unknown = std::string(trim(raw));
-      }
+  }
+  if (keyword.empty() || keyword[0] == '#') {
+    // blank or comment
+  } else if (keyword == "v") {
+    scan_vertex(line, rest);
+  } else if (keyword == "vt") {
+    scan_texcoord(line, rest);
+  } else if (keyword == "vn") {
+    ++scan_.num_vn;  // normals are not used: values are not checked
+  } else if (keyword == "f") {
+    scan_face(line, rest);
+  } else if (keyword == "usemtl") {
+    UsemtlStatement u;
+    u.line = line;
+    u.name = std::string(first_token(rest, nullptr));
+    scan_.usemtls.push_back(std::move(u));
+    current_usemtl_ = static_cast<int32_t>(scan_.usemtls.size()) - 1;
+  } else if (keyword == "mtllib") {
+    replaced = scan_mtllib(line, rest);
+    emitted = replaced;
+  } else if (ignored_keywords().count(keyword)) {
+    if (geometry_free_keywords().count(keyword)) ++scan_.num_ignored;
+  } else {
+    if (scan_.num_unknown++ == 0) {
+      scan_.first_unknown_line = line;
+      scan_.first_unknown = std::string(trim(raw));
     }
-    scan.text.append(emitted.data(), emitted.size());
-    scan.text.push_back('\n');
-  });
+  }
+  scan_.text.append(emitted.data(), emitted.size());
+  scan_.text.push_back('\n');
+}
 
-  for (const IndexCheck& c : forward) {
-    const int64_t count = c.kind == 'v' ? scan.num_v : c.kind == 't' ? scan.num_vt : scan.num_vn;
+void ObjScanner::scan_vertex(int64_t line, std::string_view rest) {
+  split_tokens(rest, tokens_);
+  const size_t n = tokens_.size();
+  if (n != 3 && n != 4 && n != 6) {
+    throw InvalidInputError(at(path_, line) + "vertex has " + std::to_string(n) +
+                            " numbers; expected 'v x y z', 'v x y z w' or 'v x y z r g b'" +
+                            (n < 3 ? " (the file may be truncated)" : "") +
+                            "; fix or re-export the file");
+  }
+  for (size_t k = 0; k < n; ++k) {
+    double x = 0;
+    if (!parse_number(tokens_[k], &x)) {
+      throw InvalidInputError(at(path_, line) + quote(tokens_[k]) +
+                              " is not a number in this vertex; fix or re-export the file");
+    }
+    if (!finite_float(x)) {
+      throw InvalidInputError(at(path_, line) + "vertex " + std::to_string(scan_.num_v + 1) +
+                              " has a non-finite value " + quote(tokens_[k]) +
+                              " (nan, inf or beyond float range); fix or remove it");
+    }
+  }
+  ++scan_.num_v;
+  if (n == 6) ++scan_.num_colored_v;
+}
+
+void ObjScanner::scan_texcoord(int64_t line, std::string_view rest) {
+  split_tokens(rest, tokens_);
+  if (tokens_.empty() || tokens_.size() > 3) {
+    throw InvalidInputError(at(path_, line) + "texture coordinate has " +
+                            std::to_string(tokens_.size()) + " numbers; expected 'vt u [v [w]]'" +
+                            (tokens_.empty() ? " (the file may be truncated)" : "") +
+                            "; fix or re-export the file");
+  }
+  for (const std::string_view tok : tokens_) {
+    double x = 0;
+    if (!parse_number(tok, &x)) {
+      throw InvalidInputError(at(path_, line) + quote(tok) +
+                              " is not a number in this texture coordinate; fix or "
+                              "re-export the file");
+    }
+    if (!finite_float(x)) {
+      throw InvalidInputError(at(path_, line) + "texture coordinate " +
+                              std::to_string(scan_.num_vt + 1) + " has a non-finite value " +
+                              quote(tok) + "; fix or remove it");
+    }
+  }
+  ++scan_.num_vt;
+}
+
+void ObjScanner::scan_face(int64_t line, std::string_view rest) {
+  split_tokens(rest, tokens_);
+  if (tokens_.size() < 3) {
+    throw InvalidInputError(at(path_, line) + "face has " + std::to_string(tokens_.size()) +
+                            " corners but a face needs at least 3 (the file may be "
+                            "truncated); fix or remove the face");
+  }
+  if (tokens_.size() > kMaxCorners) {
+    throw InvalidInputError(at(path_, line) + "polygon with " + std::to_string(tokens_.size()) +
+                            " corners; at most " + std::to_string(kMaxCorners) +
+                            " are supported: triangulate it in a modelling tool");
+  }
+  for (const std::string_view tok : tokens_) scan_corner(line, tok);
+  scan_.face_lines.push_back(line);
+  scan_.face_usemtl.push_back(current_usemtl_);
+}
+
+void ObjScanner::scan_corner(int64_t line, std::string_view tok) {
+  // v | v/vt | v//vn | v/vt/vn
+  fields_.clear();
+  size_t b = 0;
+  for (size_t i = 0; i <= tok.size(); ++i) {
+    if (i == tok.size() || tok[i] == '/') {
+      fields_.push_back(tok.substr(b, i - b));
+      b = i + 1;
+    }
+  }
+  const bool shape_ok = fields_.size() <= 3 && !fields_[0].empty() &&
+                        !(fields_.size() == 2 && fields_[1].empty()) &&
+                        !(fields_.size() == 3 && fields_[2].empty());
+  int64_t idx[3] = {0, 0, 0};
+  bool ok = shape_ok;
+  for (size_t k = 0; ok && k < fields_.size(); ++k) {
+    if (k == 1 && fields_[1].empty()) continue;  // v//vn
+    ok = parse_index(fields_[k], &idx[k]);
+  }
+  if (!ok) {
+    throw InvalidInputError(at(path_, line) + "bad face corner " + quote(tok) +
+                            "; expected v, v/vt, v//vn or v/vt/vn with integer indices "
+                            "(the file may be truncated or corrupt)");
+  }
+  check_index(path_, line, idx[0], scan_.num_v, 'v', forward_, tok);
+  if (fields_.size() >= 2 && !fields_[1].empty()) {
+    check_index(path_, line, idx[1], scan_.num_vt, 't', forward_, tok);
+  }
+  if (fields_.size() == 3) {
+    // Normals are unused: a bad normal index only warns, but 0 is a parse error.
+    if (idx[2] == 0) {
+      check_index(path_, line, 0, scan_.num_vn, 'n', forward_, tok);
+    } else if (idx[2] < 0) {
+      if (scan_.num_vn + idx[2] < 0 && scan_.first_bad_vn_line == 0) {
+        scan_.first_bad_vn_line = line;
+      }
+    } else if (idx[2] > scan_.num_vn) {
+      forward_.push_back({line, idx[2], 'n'});
+    }
+  }
+}
+
+std::string ObjScanner::scan_mtllib(int64_t line, std::string_view rest) {
+  MtllibStatement m;
+  m.line = line;
+  const std::string whole = slashes(std::string(trim(rest)));
+  split_tokens(whole, tokens_);
+  // A name with spaces is one file if a file of that name exists; otherwise split at spaces.
+  if (tokens_.size() > 1 && !whole.empty()) {
+    std::error_code ec;
+    const fs::path obj_dir = fs::path(path_).parent_path();
+    if (fs::is_regular_file(obj_dir / whole, ec) || fs::is_regular_file(whole, ec)) {
+      m.files.push_back(whole);
+    }
+  }
+  if (m.files.empty()) {
+    for (const std::string_view tok : tokens_) m.files.emplace_back(tok);
+  }
+  if (m.files.empty()) {
+    warn(at(path_, line) + "mtllib without a file name, ignored");
+    return "#";
+  }
+  std::string replaced =
+      "mtllib " + std::string(kMtllibToken) + std::to_string(scan_.mtllibs.size());
+  scan_.mtllibs.push_back(std::move(m));
+  return replaced;
+}
+
+ObjScan ObjScanner::finish() {
+  for (const IndexCheck& c : forward_) {
+    const int64_t count = c.kind == 'v' ? scan_.num_v : c.kind == 't' ? scan_.num_vt : scan_.num_vn;
     if (c.index <= count) continue;
     if (c.kind == 'n') {
-      if (scan.first_bad_vn_line == 0) scan.first_bad_vn_line = c.line;
+      if (scan_.first_bad_vn_line == 0) scan_.first_bad_vn_line = c.line;
       continue;
     }
     const char* what = c.kind == 'v' ? "vertex" : "texture coordinate";
-    throw InvalidInputError(at(path, c.line) + "face references " + what + " " +
+    throw InvalidInputError(at(path_, c.line) + "face references " + what + " " +
                             std::to_string(c.index) + " but the file has only " +
                             std::to_string(count) + (c.kind == 'v' ? " vertices" : "") +
                             "; the file is truncated or its indices are wrong");
   }
-  if (scan.face_lines.empty()) {
-    std::string why = path + ": no faces found (" + std::to_string(scan.num_lines) + " lines, " +
-                      std::to_string(scan.num_v) + " vertices)";
-    if (scan.num_unknown > 0) {
-      why += "; line " + std::to_string(scan.first_unknown_line) + " " + quote(scan.first_unknown) +
-             " is not an OBJ statement: this is not an OBJ file";
+  if (scan_.face_lines.empty()) {
+    std::string why = path_ + ": no faces found (" + std::to_string(scan_.num_lines) + " lines, " +
+                      std::to_string(scan_.num_v) + " vertices)";
+    if (scan_.num_unknown > 0) {
+      why += "; line " + std::to_string(scan_.first_unknown_line) + " " +
+             quote(scan_.first_unknown) + " is not an OBJ statement: this is not an OBJ file";
     } else {
       why += ": the file is empty, truncated or holds only points/lines";
     }
     throw InvalidInputError(why + "; export the mesh with faces as Wavefront OBJ");
   }
-  return scan;
+  return std::move(scan_);
+}
+
+/// Validates the OBJ text (see load_obj's errors) and returns its counts, statements and the
+/// cleaned text for tinyobjloader (same line count). O(file size).
+ObjScan scan_obj(const std::string& path, const std::vector<uint8_t>& bytes) {
+  reject_binary(path, bytes);
+  std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 BOM
+  ObjScanner scanner(path, text.size());
+  for_each_line(text, [&](int64_t line, std::string_view raw) { scanner.scan_line(line, raw); });
+  return scanner.finish();
 }
 
 // ------------------------------------------------------------------------------------------
@@ -630,25 +687,23 @@ void print_tinyobj_warnings(const std::string& path, const std::string& text) {
   }
 }
 
-}  // namespace
-
-TexturedMesh load_obj(const std::string& path, const LoadOptions& options) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw IOError(path + ": no such file; check the path");
-  if (fs::is_directory(path, ec)) throw IOError(path + ": is a folder, expected an .obj file");
-  const std::vector<uint8_t> bytes = read_file_bytes(path);
-  const ObjScan scan = scan_obj(path, bytes);
-
-  // --- tinyobjloader: no triangulation, no default vertex colours.
+/// What tinyobjloader read from the scan's cleaned text.
+struct TinyObjData {
   tinyobj::attrib_t attrib;
   std::vector<tinyobj::shape_t> shapes;
-  std::vector<tinyobj::material_t> tmaterials;
+  std::vector<tinyobj::material_t> materials;
+};
+
+/// Runs tinyobjloader on scan.text (no triangulation, no default vertex colours), MTL files read
+/// through `reader`; rethrows the reader's error, throws InvalidInputError on a parse error and
+/// prints tinyobjloader's warnings.
+TinyObjData run_tinyobj(const std::string& path, const ObjScan& scan, MtlReader& reader) {
+  TinyObjData tiny;
   std::string twarn, terr;
-  MtlReader reader(path, scan);
   bool ok = false;
   {
     std::istringstream in(scan.text);
-    ok = tinyobj::LoadObj(&attrib, &shapes, &tmaterials, &twarn, &terr, &in, &reader,
+    ok = tinyobj::LoadObj(&tiny.attrib, &tiny.shapes, &tiny.materials, &twarn, &terr, &in, &reader,
                           /*triangulate=*/false, /*default_vcols_fallback=*/false);
   }
   if (reader.error) std::rethrow_exception(reader.error);
@@ -659,6 +714,11 @@ TexturedMesh load_obj(const std::string& path, const LoadOptions& options) {
                             "; fix or re-export the file");
   }
   print_tinyobj_warnings(path, twarn);
+  return tiny;
+}
+
+/// Prints the scan's warnings: unknown statements, ignored statements, bad normal indices.
+void warn_scan_findings(const std::string& path, const ObjScan& scan) {
   if (scan.num_unknown > 0) {
     warn(path + ": " + std::to_string(scan.num_unknown) +
          " line(s) with unknown statements ignored, the first at line " +
@@ -672,13 +732,15 @@ TexturedMesh load_obj(const std::string& path, const LoadOptions& options) {
     warn(at(path, scan.first_bad_vn_line) +
          "normal index out of range (normals are not used, so this is ignored)");
   }
+}
 
-  TexturedMesh mesh;
-  mesh.source_path = path;
-
-  // --- counts must agree with our scan, or the face order / line numbers would be wrong.
+/// Returns the polygon count, after checking that tinyobjloader's counts agree with the scan's
+/// (or the face order and line numbers would be wrong).
+size_t checked_polygon_count(const std::string& path, const ObjScan& scan,
+                             const TinyObjData& tiny) {
   size_t num_polys = 0;
-  for (const auto& s : shapes) num_polys += s.mesh.num_face_vertices.size();
+  for (const auto& s : tiny.shapes) num_polys += s.mesh.num_face_vertices.size();
+  const tinyobj::attrib_t& attrib = tiny.attrib;
   if (attrib.vertices.size() != 3 * static_cast<size_t>(scan.num_v) ||
       attrib.texcoords.size() != 2 * static_cast<size_t>(scan.num_vt) ||
       num_polys != scan.face_lines.size()) {
@@ -688,7 +750,12 @@ TexturedMesh load_obj(const std::string& path, const LoadOptions& options) {
         std::to_string(scan.num_v) + " and " + std::to_string(scan.face_lines.size()) +
         "; the file uses syntax texsal cannot read reliably");
   }
+  return num_polys;
+}
 
+/// Copies positions, uvs and (only if every vertex has one, clamped to [0, 1]) colours.
+void copy_vertices(const std::string& path, const ObjScan& scan, const tinyobj::attrib_t& attrib,
+                   TexturedMesh& mesh) {
   mesh.positions.assign(attrib.vertices.begin(), attrib.vertices.end());
   mesh.uvs.assign(attrib.texcoords.begin(), attrib.texcoords.end());
   if (scan.num_colored_v == scan.num_v && attrib.colors.size() == attrib.vertices.size()) {
@@ -708,14 +775,20 @@ TexturedMesh load_obj(const std::string& path, const LoadOptions& options) {
     warn(path + ": only " + std::to_string(scan.num_colored_v) + " of " +
          std::to_string(scan.num_v) + " vertices have colours; vertex colours ignored");
   }
+}
 
-  // --- materials: keep every named material, in file order.
-  std::vector<int32_t> remap(tmaterials.size(), kNone);
-  struct Origin {
-    const MtlSource* src;
-    const MtlRecord* rec;
-  };
-  std::vector<Origin> origins;
+/// Where a material of mesh.materials came from: its MTL file and record.
+struct MaterialOrigin {
+  const MtlSource* src;
+  const MtlRecord* rec;
+};
+
+/// Appends every named material of every loaded MTL, in file order, to mesh.materials; returns
+/// the origin of each (parallel to mesh.materials).
+std::vector<MaterialOrigin> collect_materials(const MtlReader& reader,
+                                              const std::vector<tinyobj::material_t>& tmaterials,
+                                              TexturedMesh& mesh) {
+  std::vector<MaterialOrigin> origins;
   for (const MtlSource& src : reader.sources) {
     for (size_t k = 0; k < src.records.size(); ++k) {
       const size_t ti = src.first + k;
@@ -730,41 +803,51 @@ TexturedMesh load_obj(const std::string& path, const LoadOptions& options) {
       m.base_color[3] = std::isfinite(tm.dissolve) ? std::clamp(tm.dissolve, 0.f, 1.f) : 1.f;
       m.uv_transform = rec.transform;
       if (rec.clamp) m.wrap_u = m.wrap_v = WrapMode::kClampToEdge;
-      remap[ti] = static_cast<int32_t>(mesh.materials.size());
       mesh.materials.push_back(std::move(m));
       origins.push_back({&src, &rec});
     }
   }
-  std::unordered_map<std::string, int32_t> by_name;  // first definition wins, as tinyobjloader
-  for (size_t i = 0; i < mesh.materials.size(); ++i) {
-    by_name.emplace(mesh.materials[i].name, static_cast<int32_t>(i));
-  }
+  return origins;
+}
 
-  // usemtl statement -> material, with one warning per unknown name.
+/// Per usemtl statement: the material it names (first definition wins, as tinyobjloader), or
+/// kNone with one warning per unknown name.
+std::vector<int32_t> usemtl_materials(const std::string& path, const ObjScan& scan,
+                                      const MtlReader& reader,
+                                      const std::vector<Material>& materials) {
+  std::unordered_map<std::string, int32_t> by_name;
+  for (size_t i = 0; i < materials.size(); ++i) {
+    by_name.emplace(materials[i].name, static_cast<int32_t>(i));
+  }
   std::vector<int32_t> usemtl_material(scan.usemtls.size(), kNone);
-  {
-    std::set<std::string> reported;
-    const bool any_mtl_loaded = !reader.sources.empty();
-    for (size_t u = 0; u < scan.usemtls.size(); ++u) {
-      const UsemtlStatement& stmt = scan.usemtls[u];
-      const auto it = by_name.find(stmt.name);
-      if (it != by_name.end()) {
-        usemtl_material[u] = it->second;
-        continue;
+  std::set<std::string> reported;
+  const bool any_mtl_loaded = !reader.sources.empty();
+  for (size_t u = 0; u < scan.usemtls.size(); ++u) {
+    const UsemtlStatement& stmt = scan.usemtls[u];
+    const auto it = by_name.find(stmt.name);
+    if (it != by_name.end()) {
+      usemtl_material[u] = it->second;
+      continue;
+    }
+    if (stmt.name == kNoMaterialName || !reported.insert(stmt.name).second) continue;
+    if (scan.mtllibs.empty()) {
+      if (reported.size() == 1) {
+        warn(at(path, stmt.line) + "usemtl without any mtllib; faces get no material");
       }
-      if (stmt.name == kNoMaterialName || !reported.insert(stmt.name).second) continue;
-      if (scan.mtllibs.empty()) {
-        if (reported.size() == 1) {
-          warn(at(path, stmt.line) + "usemtl without any mtllib; faces get no material");
-        }
-      } else if (any_mtl_loaded) {
-        warn(at(path, stmt.line) + "usemtl " + quote(stmt.name) +
-             " names a material that no MTL file defines; its faces get no material");
-      }
+    } else if (any_mtl_loaded) {
+      warn(at(path, stmt.line) + "usemtl " + quote(stmt.name) +
+           " names a material that no MTL file defines; its faces get no material");
     }
   }
+  return usemtl_material;
+}
 
-  // --- faces: fan-triangulate each polygon in file order.
+/// Fan-triangulates each polygon in file order into mesh.faces, face_uvs (only if any corner has
+/// a vt) and face_materials.
+void triangulate_faces(const std::string& path, const ObjScan& scan,
+                       const std::vector<tinyobj::shape_t>& shapes,
+                       const std::vector<int32_t>& usemtl_material, size_t num_polys,
+                       TexturedMesh& mesh) {
   mesh.faces.reserve(3 * num_polys);
   bool any_uv = false;
   std::vector<int32_t> face_uvs;
@@ -800,70 +883,106 @@ TexturedMesh load_obj(const std::string& path, const LoadOptions& options) {
     }
   }
   if (any_uv) mesh.face_uvs = std::move(face_uvs);
+}
 
-  // --- missing MTL files.
-  if (!reader.missing.empty()) {
-    const auto& miss = reader.missing.front();
-    const std::string what = at(path, miss.line) + "material library '" + miss.path + "' not found";
-    if (options.load_images && options.require_images && !scan.usemtls.empty()) {
-      throw IOError(what +
-                    "; copy it beside the OBJ or fix the mtllib line (or allow missing "
-                    "textures to load the mesh without materials)");
-    }
-    for (const auto& m : reader.missing) {
-      warn(at(path, m.line) + "material library '" + m.path +
-           "' not found; loading without its materials");
-    }
+/// A missing MTL file: IOError if its textures would be silently lost (see load_obj), else one
+/// warning per missing file.
+void report_missing_mtls(const std::string& path, const ObjScan& scan, const MtlReader& reader,
+                         const LoadOptions& options) {
+  if (reader.missing.empty()) return;
+  const auto& miss = reader.missing.front();
+  const std::string what = at(path, miss.line) + "material library '" + miss.path + "' not found";
+  if (options.load_images && options.require_images && !scan.usemtls.empty()) {
+    throw IOError(what +
+                  "; copy it beside the OBJ or fix the mtllib line (or allow missing "
+                  "textures to load the mesh without materials)");
   }
+  for (const auto& m : reader.missing) {
+    warn(at(path, m.line) + "material library '" + m.path +
+         "' not found; loading without its materials");
+  }
+}
 
-  // --- textures.
+/// Loads material i's map_Kd image into mesh.images (once per canonical file, via image_of) and
+/// sets its base_color_image; a missing or undecodable image throws if `strict`, else warns.
+void load_material_texture(const std::string& path, const MaterialOrigin& origin, bool strict,
+                           std::unordered_map<std::string, int32_t>& image_of, Material& m,
+                           TexturedMesh& mesh) {
+  std::error_code ec;
+  const MtlRecord& rec = *origin.rec;
+  const std::string& mtl = origin.src->path;
+  const fs::path mtl_dir = fs::path(mtl).parent_path();
+  const fs::path tex(rec.map_file);
+  fs::path file = tex.is_absolute() ? tex : mtl_dir / tex;
+  if (!fs::is_regular_file(file, ec) && fs::is_regular_file(mtl_dir / tex.filename(), ec)) {
+    file = mtl_dir / tex.filename();
+  }
+  const std::string where =
+      at(mtl, rec.map_line) + "material '" + m.name + "': texture '" + rec.map_file + "'";
+  if (!fs::is_regular_file(file, ec)) {
+    if (strict) {
+      throw IOError(where + " not found (looked for " + file.string() + "), needed by " + path +
+                    "; copy the image there, fix the map_Kd line, or allow missing "
+                    "textures");
+    }
+    warn(where + " not found (looked for " + file.string() + "); loading without it");
+    return;
+  }
+  const std::string key = fs::weakly_canonical(file, ec).string();
+  auto it = image_of.find(key);
+  if (it == image_of.end()) {
+    try {
+      mesh.images.push_back(load_image(file.string()));
+    } catch (const Error& e) {
+      if (strict) {
+        throw InvalidInputError(where + ": " + e.what() + " (needed by " + path + ")");
+      }
+      warn(where + ": " + e.what() + "; loading without it");
+      image_of.emplace(key, kNone);
+      return;
+    }
+    it = image_of.emplace(key, static_cast<int32_t>(mesh.images.size()) - 1).first;
+  }
+  m.base_color_image = it->second;
+}
+
+/// Loads the textures of every material with a map_Kd; strict (options.require_images) only
+/// for materials that faces use.
+void load_textures(const std::string& path, const LoadOptions& options,
+                   const std::vector<MaterialOrigin>& origins, TexturedMesh& mesh) {
   std::vector<bool> used(mesh.materials.size(), false);
   for (const int32_t m : mesh.face_materials) {
     if (m != kNone) used[m] = true;
   }
-  if (options.load_images) {
-    std::unordered_map<std::string, int32_t> image_of;  // canonical path -> images index
-    for (size_t i = 0; i < mesh.materials.size(); ++i) {
-      const MtlRecord& rec = *origins[i].rec;
-      const std::string& mtl = origins[i].src->path;
-      if (rec.map_file.empty()) continue;
-      Material& m = mesh.materials[i];
-      const fs::path mtl_dir = fs::path(mtl).parent_path();
-      const fs::path tex(rec.map_file);
-      fs::path file = tex.is_absolute() ? tex : mtl_dir / tex;
-      if (!fs::is_regular_file(file, ec) && fs::is_regular_file(mtl_dir / tex.filename(), ec)) {
-        file = mtl_dir / tex.filename();
-      }
-      const std::string where =
-          at(mtl, rec.map_line) + "material '" + m.name + "': texture '" + rec.map_file + "'";
-      const bool strict = options.require_images && used[i];
-      if (!fs::is_regular_file(file, ec)) {
-        if (strict) {
-          throw IOError(where + " not found (looked for " + file.string() + "), needed by " + path +
-                        "; copy the image there, fix the map_Kd line, or allow missing "
-                        "textures");
-        }
-        warn(where + " not found (looked for " + file.string() + "); loading without it");
-        continue;
-      }
-      const std::string key = fs::weakly_canonical(file, ec).string();
-      auto it = image_of.find(key);
-      if (it == image_of.end()) {
-        try {
-          mesh.images.push_back(load_image(file.string()));
-        } catch (const Error& e) {
-          if (strict) {
-            throw InvalidInputError(where + ": " + e.what() + " (needed by " + path + ")");
-          }
-          warn(where + ": " + e.what() + "; loading without it");
-          image_of.emplace(key, kNone);
-          continue;
-        }
-        it = image_of.emplace(key, static_cast<int32_t>(mesh.images.size()) - 1).first;
-      }
-      m.base_color_image = it->second;
-    }
+  std::unordered_map<std::string, int32_t> image_of;  // canonical path -> images index
+  for (size_t i = 0; i < mesh.materials.size(); ++i) {
+    if (origins[i].rec->map_file.empty()) continue;
+    const bool strict = options.require_images && used[i];
+    load_material_texture(path, origins[i], strict, image_of, mesh.materials[i], mesh);
   }
+}
+
+}  // namespace
+
+TexturedMesh load_obj(const std::string& path, const LoadOptions& options) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw IOError(path + ": no such file; check the path");
+  if (fs::is_directory(path, ec)) throw IOError(path + ": is a folder, expected an .obj file");
+  const std::vector<uint8_t> bytes = read_file_bytes(path);
+  const ObjScan scan = scan_obj(path, bytes);
+  MtlReader reader(path, scan);
+  const TinyObjData tiny = run_tinyobj(path, scan, reader);
+  warn_scan_findings(path, scan);
+
+  TexturedMesh mesh;
+  mesh.source_path = path;
+  const size_t num_polys = checked_polygon_count(path, scan, tiny);
+  copy_vertices(path, scan, tiny.attrib, mesh);
+  const std::vector<MaterialOrigin> origins = collect_materials(reader, tiny.materials, mesh);
+  const std::vector<int32_t> usemtl_material = usemtl_materials(path, scan, reader, mesh.materials);
+  triangulate_faces(path, scan, tiny.shapes, usemtl_material, num_polys, mesh);
+  report_missing_mtls(path, scan, reader, options);
+  if (options.load_images) load_textures(path, options, origins, mesh);
   return mesh;
 }
 
