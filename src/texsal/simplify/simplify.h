@@ -36,9 +36,9 @@
 // of a rising cost bound so they keep step in cost; then one global greedy order takes the rest
 // (an eighth of the collapses, at least) and the cuts. Threads (SimplifyOptions::threads) also
 // classify beside the face quadrics and evaluate every edge for the queue. The parts, rounds and
-// orders do not depend on the thread count, nor does the result. ~2-4 us per collapse on one
-// thread on the bench machine (bench/simplify_bench.cpp, docs/simplify.md). With saliency and a
-// Hausdorff guard, one more plain run.
+// orders do not depend on the thread count, nor does the result. With saliency and a Hausdorff
+// guard, one more plain run. How it works in full, and the measurements behind the defaults:
+// docs/simplify.md.
 #pragma once
 
 #include <cstdint>
@@ -68,18 +68,11 @@ struct SimplifyOptions {
   /// the area-weighted mean s_v of its faces, and the importance weight
   ///   w_v = 1 + strength * s_v,
   /// which multiplies every quadric the vertex gathers (so collapses there cost w_v times more,
-  /// continuously; no threshold). A collapse's cost is a mean squared distance (the quadric
-  /// error over the area it gathered), ~ h^4 for edge length h on a curved surface, and the
-  /// greedy order evens out w h^4: edges come out w^(1/4) times shorter, faces w^(1/2) times
-  /// denser (25: 2.2x, 5x); the 1 keeps non-salient parts from being emptied.
-  /// Default 24, the one strength of 8, 12 and 24 whose mean sal-RMS ratio on the bench stays
-  /// under 0.7x. The joint goal (saliency-weighted RMS <= 0.7x plain with Hausdorff
-  /// <= 1.3x plain, at equal face count) holds on 5-7 of the 22 rows of
-  /// bench/simplify_bench.cpp for any of them, for s^(2/3) instead of s, and for a floor
-  /// max(c, w_v): for a map as spread out as the bench's it is out of reach on most shared
-  /// meshes (the bench prints a density-model bound per mesh; docs/simplify.md). For a
-  /// head-sized map (sigma 0.1) it holds on 13.
+  /// continuously; no threshold); the 1 keeps non-salient parts from being emptied. Salient
+  /// regions come out denser (docs/simplify.md: how the density follows w, and the bench
+  /// figures behind the default).
   std::vector<float> saliency;
+  /// The importance weight's slope (above); >= 0, 0 weighs every vertex 1. Default 24.
   double strength = kDefaultSaliencyStrength;
   /// Weight of UV against position in the quadric, with positions measured in bounding-box
   /// diagonals and UVs in texture units: 1 means a UV error of 1 texture width costs as much as a
@@ -95,14 +88,13 @@ struct SimplifyOptions {
   /// collapse whose unweighted cost (its cost over the merged wedges' area-weighted importance)
   /// exceeds hausdorff_guard x c0 only once no collapse under that bound is left. Costs are mean
   /// squared distances, so 1.69 = 1.3^2 aims at a Hausdorff distance of at most ~1.3x the plain
-  /// one. It trades the weighting's gain for a bounded worst case (docs/simplify.md) and costs
-  /// one extra plain run (~1.8x the time).
+  /// one. It trades the weighting's gain for a bounded worst case and costs one extra plain run
+  /// to the same target. >= 0.
   double hausdorff_guard = kDefaultHausdorffGuard;
   /// Parts of the first phase, whose collapses run on threads (1 to 64; 1: no first phase, one
   /// global greedy order from the start). The first phase runs only when at least 4,096 faces
-  /// are to go. Default 4: with two threads, 1.1-1.2x faster than 1 (median over the bench's
-  /// rows where it runs; 1.5x on the largest), errors within 1 % on geometric means
-  /// (docs/simplify.md). parts = 1 is the one-order algorithm, byte for byte.
+  /// are to go. Default 4. More parts change which collapses are made (not their checks), so
+  /// the output depends on `parts` (never on `threads`).
   int parts = kDefaultSimplifyParts;
   /// Threads for the parallel parts (classification beside the face quadrics; evaluating every
   /// edge when the queue is filled; the first phase's parts); 0: the hardware's. The result is
@@ -139,7 +131,7 @@ struct SimplifyResult {
   int64_t locked_vertices = 0;          ///< welded vertices of kind locked
   int64_t nonmanifold_edges = 0;        ///< input edges with 3+ faces (their vertices locked)
   /// Faces that repeat another face reversed (a double-sided sheet): simplified as a second
-  /// layer of their own (see simplify.cpp), so they do not count as non-manifold.
+  /// layer of their own (the file comment above), so they do not count as non-manifold.
   int64_t back_to_back_faces = 0;
   double max_cost = 0.0;   ///< largest cost taken: a mean squared distance, diagonal^2 units
   double guard_cap = 0.0;  ///< the Hausdorff guard's bound on unweighted cost (0: no guard)
