@@ -184,7 +184,7 @@ struct Loss {
 };
 
 // L1 over all faces of the batch (the published mean over B x F) + w x the batch mean of the
-// per-mesh KLD (REFERENCE_MODEL.md section 5), float32 as the published code.
+// per-mesh KLD (docs/reference-network.md section 5), float32 as the published code.
 Loss compute_loss(const torch::Tensor& pred, const torch::Tensor& target,
                   const std::vector<int64_t>& segments, double kld_weight) {
   Loss l;
@@ -430,16 +430,16 @@ struct Run {
   }
 };
 
-}  // namespace
+// ---- the steps of a run -----------------------------------------------------------------------
 
-double learning_rate(const TrainOptions& o, int epoch) {
-  if (o.schedule == "step") {
-    return o.lr * std::pow(o.step_gamma, (epoch - 1) / std::max(1, o.step_size));
-  }
-  return 0.5 * o.lr * (1 + std::cos(kPi * (epoch - 1) / o.cosine_t_max));
+// RUNDIR/state/trainer.json: the pointer to the last saved epoch's resume state.
+fs::path state_file_of(const TrainOptions& o) {
+  return fs::path(o.run_dir) / "state" / "trainer.json";
 }
 
-TrainResult train(const TrainOptions& o, const TrainCallbacks& cb) {
+// Throws InvalidInputError for options no run can use, or for a run folder that holds a run
+// already without resume; touches nothing.
+void check_options(const TrainOptions& o) {
   o.network.validate();
   if (o.schedule != "cosine" && o.schedule != "step") {
     throw InvalidInputError("schedule '" + o.schedule + "': use cosine or step");
@@ -453,21 +453,23 @@ TrainResult train(const TrainOptions& o, const TrainCallbacks& cb) {
     throw InvalidInputError("epochs and batch size must be at least 1");
   }
   if (o.run_dir.empty()) throw InvalidInputError("train: give an output folder (-o RUNDIR)");
-  const fs::path run(o.run_dir);
-  const fs::path state_file = run / "state" / "trainer.json";
-  if (!o.resume && fs::exists(state_file)) {
+  if (!o.resume && fs::exists(state_file_of(o))) {
     throw InvalidInputError(o.run_dir +
                             ": holds a training run already; continue it with --resume or choose "
                             "another -o folder");
   }
+}
 
-  Run r(o, cb);
+// The options' torch device (InvalidInputError / Error when unknown or not built in); sets
+// LibTorch's thread count as a side effect.
+torch::Device open_device(const TrainOptions& o) {
+  torch::Device device{torch::kCPU};
   try {
-    r.device = torch::Device(o.device);
+    device = torch::Device(o.device);
   } catch (const c10::Error&) {
     throw InvalidInputError("--device '" + o.device + "': use cpu, cuda or cuda:N");
   }
-  if (r.device.is_cuda() && !torch::cuda::is_available()) {
+  if (device.is_cuda() && !torch::cuda::is_available()) {
     throw Error("--device " + o.device +
                 ": this LibTorch build has no CUDA (Debian's libtorch is CPU-only); build texsal "
                 "against upstream LibTorch with CUDA (-DCMAKE_PREFIX_PATH=<libtorch>)");
@@ -475,119 +477,138 @@ TrainResult train(const TrainOptions& o, const TrainCallbacks& cb) {
   torch::set_num_threads(o.threads > 0
                              ? o.threads
                              : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  return device;
+}
 
-  // Dataset: every mesh loaded and checked before the first step.
-  const Dataset dataset = read_dataset(o.dataset_root, o.dataset);
+// The preprocessing of the run's meshes (part of the cache key).
+NetworkInputOptions input_options(const TrainOptions& o) {
   NetworkInputOptions iopt;
   iopt.texture_size = o.texture_size;
   iopt.imagenet_normalize = false;  // applied per batch (train-only in the published mode)
   iopt.reject_degenerate = !o.allow_degenerate;
   iopt.grid_expand = o.network.grid_expand;
-  const SampleCache cache(o.cache_dir.empty() ? (run / "cache").string() : o.cache_dir, iopt);
-  SampleStore store(&cache, size_t{6} << 30);
-  TrainResult result;
-  std::vector<size_t> train_ids, val_ids, test_ids;
-  {
-    struct Part {
-      const std::vector<DatasetItem>* items;
-      std::vector<size_t>* ids;
-    };
-    const Part parts[3] = {
-        {&dataset.train, &train_ids}, {&dataset.validation, &val_ids}, {&dataset.test, &test_ids}};
-    const int total =
-        static_cast<int>(dataset.train.size() + dataset.validation.size() + dataset.test.size());
-    int done = 0;
-    std::vector<std::string> errors, bad_names;
-    for (const Part& part : parts) {
-      for (const DatasetItem& item : *part.items) {
-        bool cached = false;
-        try {
-          TrainingSample s = cache.load(item, &cached);
-          if (o.network.stage == "texture" && s.inputs.texture_material == kNone) {
-            throw InvalidInputError(item.mesh_path +
-                                    ": has no base-colour texture; the texture stage needs one "
-                                    "(train the geometry stage, or leave the mesh out)");
-          }
-          part.ids->push_back(store.size());
-          store.add(item, std::move(s));
-        } catch (const Error& e) {
-          errors.push_back(e.what());
-          bad_names.push_back(item.name);
-        }
-        if (cb.preprocess) cb.preprocess(++done, total, item.name, cached);
-      }
-    }
-    // What the published network assumes and these meshes do not have: said once for all.
-    {
-      std::string open, textures;
-      int n_open = 0, n_textures = 0;
-      for (size_t i = 0; i < store.size(); ++i) {
-        const auto s = store.get(i);
-        if (s->inputs.boundary_edges + s->inputs.nonmanifold_edges > 0 && n_open++ < 5) {
-          open += (open.empty() ? "" : ", ") + s->name;
-        }
-        if (o.network.stage != "geometry" && s->inputs.textured_materials > 1 && n_textures++ < 5) {
-          textures += (textures.empty() ? "" : ", ") + s->name;
-        }
-      }
-      if (n_open > 0) {
-        r.warn(std::to_string(n_open) +
-               (n_open == 1 ? " mesh is not a closed 2-manifold ("
-                            : " meshes are not closed 2-manifolds (") +
-               open + (n_open > 5 ? ", ..." : "") +
-               "): the published network assumes closed ones; across an open or non-manifold "
-               "edge the neighbour is the face itself and rings stop there (mesh/topology.h)");
-      }
-      if (n_textures > 0) {
-        r.warn(
-            std::to_string(n_textures) +
-            (n_textures == 1 ? " mesh has several textures (" : " meshes have several textures (") +
-            textures + (n_textures > 5 ? ", ..." : "") +
-            "): the network reads one, that of the material covering the most faces");
-      }
-    }
-    if (!errors.empty()) {
-      if (!o.skip_bad) {
-        std::string msg = errors.front();
-        if (errors.size() > 1) {
-          msg += " (and " + std::to_string(errors.size() - 1) + " more bad meshes:";
-          for (size_t k = 1; k < bad_names.size(); ++k) msg += " " + bad_names[k];
-          msg += ")";
-        }
-        throw InvalidInputError(msg + "; nothing was trained (--skip-bad trains on the rest)");
-      }
-      for (const std::string& e : errors) r.warn("skipped: " + e);
-      result.skipped = errors;
-    }
-  }
-  if (train_ids.empty()) {
-    throw InvalidInputError(o.dataset_root + ": no usable training meshes");
-  }
-  if (val_ids.empty() && o.validation_fraction > 0 && train_ids.size() >= 2) {
-    // A seeded choice of validation meshes out of the training split (never the test split).
-    std::vector<size_t> order(train_ids.size());
-    std::iota(order.begin(), order.end(), 0);
-    std::mt19937_64 rng = rng_for(o.seed, 1, 0);
-    std::shuffle(order.begin(), order.end(), rng);
-    const size_t n = std::clamp<size_t>(
-        static_cast<size_t>(std::lround(o.validation_fraction * train_ids.size())), 1,
-        train_ids.size() - 1);
-    std::vector<bool> is_val(train_ids.size(), false);
-    for (size_t k = 0; k < n; ++k) is_val[order[k]] = true;
-    std::vector<size_t> keep;
-    for (size_t k = 0; k < train_ids.size(); ++k) {
-      (is_val[k] ? val_ids : keep).push_back(train_ids[k]);
-    }
-    train_ids = keep;
-  }
-  if (val_ids.empty()) {
-    r.warn("no validation meshes: the last epoch's model is kept as the best");
-  }
-  result.train_meshes = static_cast<int>(train_ids.size());
-  result.validation_meshes = static_cast<int>(val_ids.size());
-  result.test_meshes = static_cast<int>(test_ids.size());
+  return iopt;
+}
 
-  // Model and optimiser.
+// The meshes of a run by part, as indices into its SampleStore.
+struct Splits {
+  std::vector<size_t> train, val, test;
+};
+
+// Says once for all what the published network assumes and the stored meshes do not have:
+// closed 2-manifolds, and (outside the geometry stage) one texture per mesh.
+void warn_unsupported(const Run& r, const SampleStore& store) {
+  std::string open, textures;
+  int n_open = 0, n_textures = 0;
+  for (size_t i = 0; i < store.size(); ++i) {
+    const auto s = store.get(i);
+    if (s->inputs.boundary_edges + s->inputs.nonmanifold_edges > 0 && n_open++ < 5) {
+      open += (open.empty() ? "" : ", ") + s->name;
+    }
+    if (r.o.network.stage != "geometry" && s->inputs.textured_materials > 1 && n_textures++ < 5) {
+      textures += (textures.empty() ? "" : ", ") + s->name;
+    }
+  }
+  if (n_open > 0) {
+    r.warn(std::to_string(n_open) +
+           (n_open == 1 ? " mesh is not a closed 2-manifold ("
+                        : " meshes are not closed 2-manifolds (") +
+           open + (n_open > 5 ? ", ..." : "") +
+           "): the published network assumes closed ones; across an open or non-manifold "
+           "edge the neighbour is the face itself and rings stop there (mesh/topology.h)");
+  }
+  if (n_textures > 0) {
+    r.warn(std::to_string(n_textures) +
+           (n_textures == 1 ? " mesh has several textures (" : " meshes have several textures (") +
+           textures + (n_textures > 5 ? ", ..." : "") +
+           "): the network reads one, that of the material covering the most faces");
+  }
+}
+
+// The meshes that failed to load (`errors`, one per name in `bad_names`): stops the run naming
+// the first (InvalidInputError), or with skip_bad warns and lists them in result->skipped.
+void skip_or_stop(const Run& r, const std::vector<std::string>& errors,
+                  const std::vector<std::string>& bad_names, TrainResult* result) {
+  if (!r.o.skip_bad) {
+    std::string msg = errors.front();
+    if (errors.size() > 1) {
+      msg += " (and " + std::to_string(errors.size() - 1) + " more bad meshes:";
+      for (size_t k = 1; k < bad_names.size(); ++k) msg += " " + bad_names[k];
+      msg += ")";
+    }
+    throw InvalidInputError(msg + "; nothing was trained (--skip-bad trains on the rest)");
+  }
+  for (const std::string& e : errors) r.warn("skipped: " + e);
+  result->skipped = errors;
+}
+
+// Loads and checks every mesh of the dataset into `store` (through the cache), before the first
+// step; bad meshes go to skip_or_stop. Throws InvalidInputError when no training mesh is left.
+Splits load_samples(const Run& r, const Dataset& dataset, const SampleCache& cache,
+                    SampleStore* store, TrainResult* result) {
+  Splits splits;
+  struct Part {
+    const std::vector<DatasetItem>* items;
+    std::vector<size_t>* ids;
+  };
+  const Part parts[3] = {{&dataset.train, &splits.train},
+                         {&dataset.validation, &splits.val},
+                         {&dataset.test, &splits.test}};
+  const int total =
+      static_cast<int>(dataset.train.size() + dataset.validation.size() + dataset.test.size());
+  int done = 0;
+  std::vector<std::string> errors, bad_names;
+  for (const Part& part : parts) {
+    for (const DatasetItem& item : *part.items) {
+      bool cached = false;
+      try {
+        TrainingSample s = cache.load(item, &cached);
+        if (r.o.network.stage == "texture" && s.inputs.texture_material == kNone) {
+          throw InvalidInputError(item.mesh_path +
+                                  ": has no base-colour texture; the texture stage needs one "
+                                  "(train the geometry stage, or leave the mesh out)");
+        }
+        part.ids->push_back(store->size());
+        store->add(item, std::move(s));
+      } catch (const Error& e) {
+        errors.push_back(e.what());
+        bad_names.push_back(item.name);
+      }
+      if (r.cb.preprocess) r.cb.preprocess(++done, total, item.name, cached);
+    }
+  }
+  warn_unsupported(r, *store);
+  if (!errors.empty()) skip_or_stop(r, errors, bad_names, result);
+  if (splits.train.empty()) {
+    throw InvalidInputError(r.o.dataset_root + ": no usable training meshes");
+  }
+  return splits;
+}
+
+// Without a validation part in the split file: moves a seeded validation_fraction of the
+// training meshes (at least 1, never all) to it. The test split is never touched.
+void hold_out_validation(const TrainOptions& o, Splits* s) {
+  if (!(s->val.empty() && o.validation_fraction > 0 && s->train.size() >= 2)) return;
+  std::vector<size_t> order(s->train.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::mt19937_64 rng = rng_for(o.seed, 1, 0);
+  std::shuffle(order.begin(), order.end(), rng);
+  const size_t n =
+      std::clamp<size_t>(static_cast<size_t>(std::lround(o.validation_fraction * s->train.size())),
+                         1, s->train.size() - 1);
+  std::vector<bool> is_val(s->train.size(), false);
+  for (size_t k = 0; k < n; ++k) is_val[order[k]] = true;
+  std::vector<size_t> keep;
+  for (size_t k = 0; k < s->train.size(); ++k) {
+    (is_val[k] ? s->val : keep).push_back(s->train[k]);
+  }
+  s->train = keep;
+}
+
+// r.net seeded and initialised as published on r.device, the replicas of data parallelism
+// (InvalidInputError when the devices are not there), and AdamW over r.net's parameters.
+void build_model(Run& r) {
+  const TrainOptions& o = r.o;
   torch::manual_seed(o.seed);
   r.net = TexMeshSaliencyNet(o.network);
   init_published(r.net);
@@ -613,185 +634,274 @@ TrainResult train(const TrainOptions& o, const TrainCallbacks& cb) {
   r.optimizer = std::make_unique<torch::optim::AdamW>(
       r.net->parameters(),
       torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay).betas({0.9, 0.999}).eps(1e-8));
+}
 
-  int first_epoch = 1, best_epoch = 0;
+// What a run carries from epoch to epoch (and over a resume): the model selection so far and the
+// log of the finished epochs.
+struct RunState {
+  int first_epoch = 1;  ///< of this process
+  int best_epoch = 0;
   double best_se = std::numeric_limits<double>::infinity();
   std::vector<EpochRecord> history;
-  if (o.resume && fs::exists(state_file)) {
-    nlohmann::json st;
-    try {
-      st = nlohmann::json::parse(
-          std::string(reinterpret_cast<const char*>(read_file_bytes(state_file.string()).data()),
-                      fs::file_size(state_file)));
-    } catch (const nlohmann::json::exception& e) {
-      throw InvalidInputError(state_file.string() + ": unreadable (" + e.what() +
-                              "); start a new run in another folder");
-    }
-    if (st.value("fingerprint", std::string()) != fingerprint(o)) {
-      throw InvalidInputError(o.run_dir +
-                              ": was trained with other options (network, schedule, batch, seed, "
-                              "...); resume with the same options or start a new run");
-    }
-    const int epoch = st.at("epoch").get<int>();
-    const fs::path dir = run / "state" / st.at("dir").get<std::string>();
-    load_state_dict(r.net, read_torch_state_dict((dir / "model.pt").string()),
-                    (dir / "model.pt").string());
-    torch::serialize::InputArchive archive;
-    archive.load_from((dir / "optimizer.pt").string(), r.device);
-    r.optimizer->load(archive);
-    best_epoch = st.at("best_epoch").get<int>();
-    best_se = st.at("best_se").get<double>();
-    std::ifstream log(run / "metrics.jsonl");
-    std::string line;
-    while (std::getline(log, line)) {
-      if (line.empty()) continue;
-      EpochRecord rec = epoch_from_json(nlohmann::json::parse(line));
-      if (rec.epoch <= epoch) history.push_back(rec);
-    }
-    first_epoch = epoch + 1;
-  }
-  result.first_epoch = first_epoch;
-  ensure_directory(o.run_dir);
+};
 
-  const bool normalize_train = o.texture_normalization != "none";
+// With resume and a saved state: loads its epoch's model and optimiser into r and returns its
+// selection and log (first_epoch the next one); else a fresh state. InvalidInputError for an
+// unreadable state or one of other options.
+RunState read_resume_state(Run& r) {
+  const TrainOptions& o = r.o;
+  const fs::path run(o.run_dir), state_file = state_file_of(o);
+  RunState state;
+  if (!o.resume || !fs::exists(state_file)) return state;
+  nlohmann::json st;
+  try {
+    st = nlohmann::json::parse(
+        std::string(reinterpret_cast<const char*>(read_file_bytes(state_file.string()).data()),
+                    fs::file_size(state_file)));
+  } catch (const nlohmann::json::exception& e) {
+    throw InvalidInputError(state_file.string() + ": unreadable (" + e.what() +
+                            "); start a new run in another folder");
+  }
+  if (st.value("fingerprint", std::string()) != fingerprint(o)) {
+    throw InvalidInputError(o.run_dir +
+                            ": was trained with other options (network, schedule, batch, seed, "
+                            "...); resume with the same options or start a new run");
+  }
+  const int epoch = st.at("epoch").get<int>();
+  const fs::path dir = run / "state" / st.at("dir").get<std::string>();
+  load_state_dict(r.net, read_torch_state_dict((dir / "model.pt").string()),
+                  (dir / "model.pt").string());
+  torch::serialize::InputArchive archive;
+  archive.load_from((dir / "optimizer.pt").string(), r.device);
+  r.optimizer->load(archive);
+  state.best_epoch = st.at("best_epoch").get<int>();
+  state.best_se = st.at("best_se").get<double>();
+  std::ifstream log(run / "metrics.jsonl");
+  std::string line;
+  while (std::getline(log, line)) {
+    if (line.empty()) continue;
+    EpochRecord rec = epoch_from_json(nlohmann::json::parse(line));
+    if (rec.epoch <= epoch) state.history.push_back(rec);
+  }
+  state.first_epoch = epoch + 1;
+  return state;
+}
+
+// One optimisation step on the samples (rotated with `rotation_rng` unless null): the batch's
+// loss, its gradients applied to r.net by AdamW.
+Loss train_step(Run& r, const std::vector<const TrainingSample*>& samples,
+                std::mt19937_64* rotation_rng) {
+  const bool normalize_train = r.o.texture_normalization != "none";
+  torch::Tensor target;
+  NetInputs x;
+  if (r.replicas.empty()) {
+    x = make_batch(samples, r.o.network, normalize_train, rotation_rng, &target);
+    if (!r.device.is_cpu()) {
+      x = x.to(r.device);
+      target = target.to(r.device);
+    }
+  }
+  r.optimizer->zero_grad();
+  Loss loss;
+  if (r.replicas.empty()) {
+    const torch::Tensor pred = r.net->forward(x);
+    loss = compute_loss(pred, target, x.segments, r.o.kld_weight);
+    loss.total.backward();
+  } else {
+    loss = r.data_parallel_step(samples, normalize_train, rotation_rng);
+  }
+  r.optimizer->step();
+  return loss;
+}
+
+// Epoch `epoch` of training at its scheduled learning rate, over the epoch's seeded shuffle of
+// the training meshes: a record of its epoch, lr and train means (no validation, no seconds).
+// Throws Error on a loss that is not finite.
+EpochRecord train_epoch(Run& r, const SampleStore& store, const std::vector<size_t>& train_ids,
+                        int epoch) {
+  const TrainOptions& o = r.o;
   const size_t batch = static_cast<size_t>(o.batch_size);
-  for (int epoch = first_epoch; epoch <= o.epochs; ++epoch) {
-    const auto start = Clock::now();
-    const double lr = learning_rate(o, epoch);
-    for (auto& group : r.optimizer->param_groups()) {
-      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
-    }
-    std::vector<size_t> order = train_ids;
-    std::mt19937_64 shuffle_rng = rng_for(o.seed, 2, static_cast<uint64_t>(epoch));
-    std::shuffle(order.begin(), order.end(), shuffle_rng);
-    std::mt19937_64 rotation_rng = rng_for(o.seed, 3, static_cast<uint64_t>(epoch));
-    int steps = static_cast<int>((order.size() + batch - 1) / batch);
-    if (o.max_steps_per_epoch > 0) steps = std::min(steps, o.max_steps_per_epoch);
-    double sum_loss = 0, sum_l1 = 0, sum_kld = 0;
-    r.net->train();
-    for (int step = 0; step < steps; ++step) {
-      std::vector<std::shared_ptr<const TrainingSample>> held;
-      std::vector<const TrainingSample*> samples;
-      for (size_t k = step * batch; k < std::min(order.size(), (step + 1) * batch); ++k) {
-        held.push_back(store.get(order[k]));
-        samples.push_back(held.back().get());
-      }
-      torch::Tensor target;
-      NetInputs x;
-      if (r.replicas.empty()) {
-        x = make_batch(samples, o.network, normalize_train,
-                       o.augment_rotation ? &rotation_rng : nullptr, &target);
-        if (!r.device.is_cpu()) {
-          x = x.to(r.device);
-          target = target.to(r.device);
-        }
-      }
-      r.optimizer->zero_grad();
-      Loss loss;
-      if (r.replicas.empty()) {
-        const torch::Tensor pred = r.net->forward(x);
-        loss = compute_loss(pred, target, x.segments, o.kld_weight);
-        loss.total.backward();
-      } else {
-        loss = r.data_parallel_step(samples, normalize_train,
-                                    o.augment_rotation ? &rotation_rng : nullptr);
-      }
-      r.optimizer->step();
-      const double lv = loss.total.item<double>();
-      if (!std::isfinite(lv)) {
-        throw Error("epoch " + std::to_string(epoch) + " step " + std::to_string(step + 1) +
-                    ": the loss is not finite; lower the learning rate (--lr)");
-      }
-      sum_loss += lv;
-      sum_l1 += loss.l1.item<double>();
-      sum_kld += loss.kld.item<double>();
-      if (cb.step) cb.step(epoch, step + 1, steps, lv);
-    }
-    EpochRecord rec;
-    rec.epoch = epoch;
-    rec.lr = lr;
-    rec.train_loss = sum_loss / steps;
-    rec.train_l1 = sum_l1 / steps;
-    rec.train_kld = sum_kld / steps;
-    bool improved = val_ids.empty();
-    if (!val_ids.empty()) {
-      const EvaluationSummary v = r.evaluate(store, val_ids, "validation", nullptr);
-      rec.has_validation = true;
-      rec.val_cc = v.mean.cc.value;
-      rec.val_sim = v.mean.sim.value;
-      rec.val_kld = v.mean.kld.value;
-      rec.val_se = v.mean.se_pooled;
-      improved = rec.val_se < best_se;
-    }
-    if (improved) {
-      best_se = rec.has_validation ? rec.val_se : best_se;
-      best_epoch = epoch;
-      rec.best = true;
-      save_model(r.net, o, epoch, (run / "best.pt").string());
-    }
-    rec.seconds = seconds_since(start);
-    history.push_back(rec);
-    save_model(r.net, o, epoch, (run / "last.pt").string());
-    if (o.checkpoint_every > 0 && epoch % o.checkpoint_every == 0) {
-      char name[32];
-      std::snprintf(name, sizeof name, "epoch_%04d.pt", epoch);
-      save_model(r.net, o, epoch, (run / "checkpoints" / name).string());
-    }
-    // Resume state: a new folder per epoch, then the pointer to it (atomic), then the old one
-    // goes. A kill at any point leaves a consistent state.
-    {
-      const std::string dir_name = "epoch_" + std::to_string(epoch);
-      const fs::path dir = run / "state" / dir_name;
-      ensure_directory(dir.string());
-      save_model(r.net, o, epoch, (dir / "model.pt").string());
-      torch::serialize::OutputArchive archive;
-      r.optimizer->save(archive);
-      const std::string tmp = (dir / "optimizer.pt.tmp").string();
-      archive.save_to(tmp);
-      fs::rename(tmp, dir / "optimizer.pt");
-      write_history((run / "metrics.jsonl").string(), history);
-      nlohmann::json st = {{"epoch", epoch},
-                           {"dir", dir_name},
-                           {"best_epoch", best_epoch},
-                           {"best_se", best_se},
-                           {"fingerprint", fingerprint(o)}};
-      write_file_atomic(state_file.string(), st.dump(2));
-      for (const auto& e : fs::directory_iterator(run / "state")) {
-        if (e.is_directory() && e.path().filename() != dir_name) fs::remove_all(e.path());
-      }
-    }
-    if (cb.epoch) cb.epoch(rec);
+  const double lr = learning_rate(o, epoch);
+  for (auto& group : r.optimizer->param_groups()) {
+    static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
   }
-  result.history = history;
-  result.epochs = o.epochs;
-  result.best_epoch = best_epoch;
-  result.best_checkpoint = (run / "best.pt").string();
+  std::vector<size_t> order = train_ids;
+  std::mt19937_64 shuffle_rng = rng_for(o.seed, 2, static_cast<uint64_t>(epoch));
+  std::shuffle(order.begin(), order.end(), shuffle_rng);
+  std::mt19937_64 rotation_rng = rng_for(o.seed, 3, static_cast<uint64_t>(epoch));
+  int steps = static_cast<int>((order.size() + batch - 1) / batch);
+  if (o.max_steps_per_epoch > 0) steps = std::min(steps, o.max_steps_per_epoch);
+  double sum_loss = 0, sum_l1 = 0, sum_kld = 0;
+  r.net->train();
+  for (int step = 0; step < steps; ++step) {
+    std::vector<std::shared_ptr<const TrainingSample>> held;
+    std::vector<const TrainingSample*> samples;
+    for (size_t k = step * batch; k < std::min(order.size(), (step + 1) * batch); ++k) {
+      held.push_back(store.get(order[k]));
+      samples.push_back(held.back().get());
+    }
+    const Loss loss = train_step(r, samples, o.augment_rotation ? &rotation_rng : nullptr);
+    const double lv = loss.total.item<double>();
+    if (!std::isfinite(lv)) {
+      throw Error("epoch " + std::to_string(epoch) + " step " + std::to_string(step + 1) +
+                  ": the loss is not finite; lower the learning rate (--lr)");
+    }
+    sum_loss += lv;
+    sum_l1 += loss.l1.item<double>();
+    sum_kld += loss.kld.item<double>();
+    if (r.cb.step) r.cb.step(epoch, step + 1, steps, lv);
+  }
+  EpochRecord rec;
+  rec.epoch = epoch;
+  rec.lr = lr;
+  rec.train_loss = sum_loss / steps;
+  rec.train_l1 = sum_l1 / steps;
+  rec.train_kld = sum_kld / steps;
+  return rec;
+}
 
-  // The best model on the test split.
-  load_state_dict(r.net, read_torch_state_dict(result.best_checkpoint), result.best_checkpoint);
+// Validates the epoch's model on val_ids into *rec (when meshes are held out) and, when its
+// pooled SE is the best so far (every epoch without validation), marks it best in *rec and
+// *state and writes RUNDIR/best.pt.
+void select_model(Run& r, const SampleStore& store, const std::vector<size_t>& val_ids,
+                  EpochRecord* rec, RunState* state) {
+  bool improved = val_ids.empty();
+  if (!val_ids.empty()) {
+    const EvaluationSummary v = r.evaluate(store, val_ids, "validation", nullptr);
+    rec->has_validation = true;
+    rec->val_cc = v.mean.cc.value;
+    rec->val_sim = v.mean.sim.value;
+    rec->val_kld = v.mean.kld.value;
+    rec->val_se = v.mean.se_pooled;
+    improved = rec->val_se < state->best_se;
+  }
+  if (improved) {
+    state->best_se = rec->has_validation ? rec->val_se : state->best_se;
+    state->best_epoch = rec->epoch;
+    rec->best = true;
+    save_model(r.net, r.o, rec->epoch, (fs::path(r.o.run_dir) / "best.pt").string());
+  }
+}
+
+// RUNDIR/last.pt and, every checkpoint_every epochs, RUNDIR/checkpoints/epoch_NNNN.pt.
+void save_checkpoints(const Run& r, int epoch) {
+  const fs::path run(r.o.run_dir);
+  save_model(r.net, r.o, epoch, (run / "last.pt").string());
+  if (r.o.checkpoint_every > 0 && epoch % r.o.checkpoint_every == 0) {
+    char name[32];
+    std::snprintf(name, sizeof name, "epoch_%04d.pt", epoch);
+    save_model(r.net, r.o, epoch, (run / "checkpoints" / name).string());
+  }
+}
+
+// The resume state after a finished epoch: RUNDIR/state/epoch_N/{model,optimizer}.pt, the
+// metrics log of state.history, then the pointer RUNDIR/state/trainer.json (atomic), then the
+// older folders go. A kill at any point leaves a consistent state.
+void save_resume_state(Run& r, int epoch, const RunState& state) {
+  const fs::path run(r.o.run_dir);
+  const std::string dir_name = "epoch_" + std::to_string(epoch);
+  const fs::path dir = run / "state" / dir_name;
+  ensure_directory(dir.string());
+  save_model(r.net, r.o, epoch, (dir / "model.pt").string());
+  torch::serialize::OutputArchive archive;
+  r.optimizer->save(archive);
+  const std::string tmp = (dir / "optimizer.pt.tmp").string();
+  archive.save_to(tmp);
+  fs::rename(tmp, dir / "optimizer.pt");
+  write_history((run / "metrics.jsonl").string(), state.history);
+  nlohmann::json st = {{"epoch", epoch},
+                       {"dir", dir_name},
+                       {"best_epoch", state.best_epoch},
+                       {"best_se", state.best_se},
+                       {"fingerprint", fingerprint(r.o)}};
+  write_file_atomic(state_file_of(r.o).string(), st.dump(2));
+  for (const auto& e : fs::directory_iterator(run / "state")) {
+    if (e.is_directory() && e.path().filename() != dir_name) fs::remove_all(e.path());
+  }
+}
+
+// Loads result->best_checkpoint into r.net and evaluates it on test_ids into result->test;
+// writes RUNDIR/test_predictions/<name>.csv, RUNDIR/results.md (with a test split) and
+// RUNDIR/results.json.
+void test_best_model(Run& r, const SampleStore& store, const std::vector<size_t>& test_ids,
+                     TrainResult* result) {
+  const TrainOptions& o = r.o;
+  const fs::path run(o.run_dir);
+  load_state_dict(r.net, read_torch_state_dict(result->best_checkpoint), result->best_checkpoint);
   const std::string label = o.label.empty() ? o.network.describe() : o.label;
   nlohmann::json results;
   results["label"] = label;
   results["network"] = nlohmann::json::parse(o.network.to_json());
-  results["best_epoch"] = best_epoch;
-  results["train_meshes"] = result.train_meshes;
-  results["validation_meshes"] = result.validation_meshes;
-  results["test_meshes"] = result.test_meshes;
-  results["skipped"] = result.skipped;
+  results["best_epoch"] = result->best_epoch;
+  results["train_meshes"] = result->train_meshes;
+  results["validation_meshes"] = result->validation_meshes;
+  results["test_meshes"] = result->test_meshes;
+  results["skipped"] = result->skipped;
   if (!test_ids.empty()) {
     std::vector<std::vector<float>> preds;
-    result.test = r.evaluate(store, test_ids, label, &preds);
+    result->test = r.evaluate(store, test_ids, label, &preds);
     ensure_directory((run / "test_predictions").string());
     for (size_t k = 0; k < test_ids.size(); ++k) {
       write_face_values(
           (run / "test_predictions" / (store.item(test_ids[k]).name + ".csv")).string(), preds[k]);
     }
-    results["test"] = evaluation_json(result.test);
-    write_file_atomic((run / "results.md").string(), markdown_table({result.test}) + "\n");
+    results["test"] = evaluation_json(result->test);
+    write_file_atomic((run / "results.md").string(), markdown_table({result->test}) + "\n");
   } else {
     r.warn("no test meshes: nothing to evaluate");
   }
   write_file_atomic((run / "results.json").string(), results.dump(2) + "\n");
+}
+
+}  // namespace
+
+double learning_rate(const TrainOptions& o, int epoch) {
+  if (o.schedule == "step") {
+    return o.lr * std::pow(o.step_gamma, (epoch - 1) / std::max(1, o.step_size));
+  }
+  return 0.5 * o.lr * (1 + std::cos(kPi * (epoch - 1) / o.cosine_t_max));
+}
+
+TrainResult train(const TrainOptions& o, const TrainCallbacks& cb) {
+  check_options(o);
+  Run r(o, cb);
+  r.device = open_device(o);
+
+  // Dataset: every mesh loaded and checked before the first step.
+  const Dataset dataset = read_dataset(o.dataset_root, o.dataset);
+  const SampleCache cache(
+      o.cache_dir.empty() ? (fs::path(o.run_dir) / "cache").string() : o.cache_dir,
+      input_options(o));
+  SampleStore store(&cache, size_t{6} << 30);
+  TrainResult result;
+  Splits splits = load_samples(r, dataset, cache, &store, &result);
+  hold_out_validation(o, &splits);
+  if (splits.val.empty()) {
+    r.warn("no validation meshes: the last epoch's model is kept as the best");
+  }
+  result.train_meshes = static_cast<int>(splits.train.size());
+  result.validation_meshes = static_cast<int>(splits.val.size());
+  result.test_meshes = static_cast<int>(splits.test.size());
+
+  build_model(r);
+  RunState state = read_resume_state(r);
+  result.first_epoch = state.first_epoch;
+  ensure_directory(o.run_dir);
+  for (int epoch = state.first_epoch; epoch <= o.epochs; ++epoch) {
+    const auto start = Clock::now();
+    EpochRecord rec = train_epoch(r, store, splits.train, epoch);
+    select_model(r, store, splits.val, &rec, &state);
+    rec.seconds = seconds_since(start);
+    state.history.push_back(rec);
+    save_checkpoints(r, epoch);
+    save_resume_state(r, epoch, state);
+    if (cb.epoch) cb.epoch(rec);
+  }
+  result.history = state.history;
+  result.epochs = o.epochs;
+  result.best_epoch = state.best_epoch;
+  result.best_checkpoint = (fs::path(o.run_dir) / "best.pt").string();
+  test_best_model(r, store, splits.test, &result);
   return result;
 }
 
