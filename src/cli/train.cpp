@@ -2,7 +2,9 @@
 // Trains the network (nn/trainer.h) with a progress bar per epoch, a metrics log, a PNG of the
 // training curves, checkpoints, and the test evaluation in the paper's layout at the end.
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -33,7 +35,16 @@ struct TrainArgs {
   bool no_rotation = false;
   bool paper_schedule = false;
   bool quiet = false;
+  int stop_after_epoch = 0;  ///< hidden test hook: end like a kill once epoch K is saved (0: never)
 };
+
+// The end of a process killed right after an epoch (the resume test's kill, made exact): SIGKILL
+// on itself rather than exit() or _Exit(), so that as under a real kill no destructor, atexit
+// handler or stdio flush runs, nothing can catch it, and the parent sees a SIGKILL status.
+[[noreturn]] void die_as_if_killed() {
+  std::raise(SIGKILL);
+  std::_Exit(128 + SIGKILL);  // not reached: SIGKILL cannot be caught or ignored
+}
 
 // --config cfg.json: the long option names with '_' or '-' as keys; the command line wins.
 void apply_config(const std::string& path, TrainArgs* a, const CLI::App& cmd) {
@@ -243,6 +254,8 @@ void run_train(TrainArgs& a, const CLI::App& cmd) {
     if (step == steps) bar->finish();
   };
   cb.epoch = [&](const nn::EpochRecord& r) {
+    // nn::train calls this once the epoch's checkpoints, log and resume state are on disk.
+    if (a.stop_after_epoch > 0 && r.epoch == a.stop_after_epoch) die_as_if_killed();
     history.push_back(r);
     char line[256];
     int n = std::snprintf(line, sizeof line, "epoch %d/%d  lr %.3g  loss %.4f (L1 %.4f, KLD %.4f)",
@@ -338,6 +351,9 @@ void add_train_command(CLI::App& app) {
   cmd->add_flag("--allow-degenerate", o.allow_degenerate, "Accept zero-area faces");
   cmd->add_option("--max-steps", o.max_steps_per_epoch, "Steps per epoch at most (smoke runs)");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress output");
+  cmd->add_option("--stop-after-epoch", a->stop_after_epoch,
+                  "Tests: end as if killed (SIGKILL) once epoch K is saved")
+      ->group("");  // hidden from --help
   cmd->callback([a, cmd]() { run_train(*a, *cmd); });
 }
 

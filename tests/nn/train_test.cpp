@@ -1,19 +1,16 @@
 // `texsal train` on small generated datasets (CPU, tiny configuration): the loss decreases, the
 // trained model beats a constant prediction on held-out meshes, resume after a kill matches an
-// uninterrupted run, checkpoints round-trip through the published format, ablations build, bad
-// input stops the run before training. Plus the packed batch (meshes of different face counts)
-// against the published stacked batch, and the learning-rate schedules.
+// uninterrupted run (the kill at an exact epoch), checkpoints round-trip through the published
+// format, ablations build, bad input stops the run before training. Plus the packed batch (meshes
+// of different face counts) against the published stacked batch, and the learning-rate schedules.
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <unistd.h>
 
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
-#include <thread>
 
 #include "../../bench/bench_util.h"
 #include "support/test_helpers.h"
@@ -144,24 +141,19 @@ TEST(Train, ResumeAfterKillMatchesUninterruptedRun) {
   const test::RunResult full = test::run_texsal(common + "-o '" + dir + "/full'");
   ASSERT_EQ(full.exit_code, 0) << full.err;
 
-  // The same run, killed (SIGKILL) once its first epoch is saved, then resumed.
+  // The same run, ended the way a kill ends it (SIGKILL on itself) once epoch 3 is saved, then
+  // resumed: the hidden --stop-after-epoch makes the point of the kill exact.
   const std::string run = dir + "/killed";
-  const std::string cmd = std::string("'") + TEXSAL_BINARY + "' " + common + "-o '" + run +
-                          "' >/dev/null 2>&1 & echo $! > '" + dir + "/pid'";
-  ASSERT_EQ(std::system(cmd.c_str()), 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  const pid_t pid = std::stoi(test::read_text(dir + "/pid"));
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (!fs::exists(run + "/state/trainer.json") && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  ASSERT_EQ(kill(pid, SIGKILL), 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  const size_t done_before = read_log(run + "/metrics.jsonl").size();
-  std::printf("killed after %zu of 8 epochs\n", done_before);
-  ASSERT_LT(done_before, 8u) << "the run finished before it was killed";
+  const test::RunResult killed = test::run_texsal(common + "-o '" + run + "' --stop-after-epoch 3");
+  EXPECT_EQ(killed.exit_code, 128 + SIGKILL) << killed.err;
+  ASSERT_EQ(read_log(run + "/metrics.jsonl").size(), 3u);
+  const nlohmann::json state = nlohmann::json::parse(test::read_text(run + "/state/trainer.json"));
+  EXPECT_EQ(state["epoch"].get<int>(), 3);
+  EXPECT_TRUE(test::file_exists(run + "/state/epoch_3/optimizer.pt"));
+  EXPECT_FALSE(test::file_exists(run + "/results.json")) << "the killed run finished";
   const test::RunResult resumed = test::run_texsal(common + "-o '" + run + "' --resume");
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.out.find("epochs 4-8"), std::string::npos) << resumed.out;
 
   const auto a = read_log(dir + "/full/metrics.jsonl"), b = read_log(run + "/metrics.jsonl");
   ASSERT_EQ(a.size(), b.size());

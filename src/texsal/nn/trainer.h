@@ -77,6 +77,9 @@ struct TrainCallbacks {
   std::function<void(int done, int total, const std::string& name, bool cached)> preprocess;
   /// One optimisation step of an epoch.
   std::function<void(int epoch, int step, int steps, double loss)> step;
+  /// A finished epoch, called once its checkpoints, RUNDIR/metrics.jsonl and resume state are on
+  /// disk: a process that ends inside it (killed, or `texsal train --stop-after-epoch`) resumes
+  /// at the next epoch.
   std::function<void(const EpochRecord&)> epoch;
 };
 
