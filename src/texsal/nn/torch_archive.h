@@ -42,9 +42,14 @@ struct ArchiveTensor {
   int64_t storage_offset = 0;                           ///< in elements
   std::shared_ptr<const std::vector<uint8_t>> storage;  ///< raw little-endian bytes
 
+  /// Throws InvalidInputError if the sizes are negative or their product overflows int64.
   int64_t numel() const;
   bool is_contiguous() const;
-  /// The values in C order as float (any floating or integer dtype), and as int64.
+  /// "" when the view is well formed: as many strides as sizes, no negative size, stride or
+  /// offset, and every element inside the storage (checked without overflow); else what is wrong.
+  std::string view_problem() const;
+  /// The values in C order as float (any floating or integer dtype), and as int64. Throw
+  /// InvalidInputError naming the tensor when view_problem() is not "".
   std::vector<float> to_float() const;
   std::vector<int64_t> to_int64() const;
 };
@@ -60,8 +65,12 @@ struct StateDict {
 /// Reads a torch.save zip archive holding a dict or OrderedDict of tensors (a state_dict).
 /// Throws InvalidInputError naming the file and what is wrong: not a zip (e.g. the legacy pre-1.6
 /// format, or a TorchScript/pickled-model file), truncated, compressed records, an unsupported
-/// pickle opcode or object, a value that is not a tensor.
+/// pickle opcode or object, a value that is not a tensor, a tensor outside its storage. The file
+/// is untrusted: every size, offset and count in it is checked before use.
 StateDict read_torch_state_dict(const std::string& path);
+/// The same from `size` bytes in memory (a fuzzer, a download); `name` stands for the file in
+/// error messages. The bytes are copied where the result needs them (storages, extra records).
+StateDict read_torch_state_dict(const uint8_t* data, size_t size, const std::string& name);
 
 /// Writes `dict` as torch.save(OrderedDict) would (archive folder "archive", storages one per
 /// tensor, contiguous), with the extra records added. Atomic.
