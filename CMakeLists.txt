@@ -17,19 +17,6 @@ option(TEXSAL_BUILD_BENCH "Build the benchmarks (bench/)" ON)
 option(TEXSAL_BUILD_FUZZ "Build the libFuzzer targets (fuzz/, needs clang)" OFF)
 option(TEXSAL_WITH_TORCH "Build the LibTorch network module (src/texsal/nn)" ON)
 option(TEXSAL_SANITIZE "Build with -fsanitize=address,undefined" OFF)
-# The shared meshes and reference vectors sit beside the checkout (../shared/data); a clone
-# elsewhere falls back to the workplace's /work/shared/data.
-set(_texsal_shared_default "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data")
-if(NOT EXISTS "${_texsal_shared_default}/meshes" AND EXISTS "/work/shared/data/meshes")
-  set(_texsal_shared_default "/work/shared/data")
-endif()
-set(TEXSAL_SHARED_DATA "${_texsal_shared_default}" CACHE PATH
-    "Folder with the shared meshes and reference vectors (tests and benchmarks read it)")
-if(NOT EXISTS "${TEXSAL_SHARED_DATA}/meshes")
-  message(WARNING "TEXSAL_SHARED_DATA=${TEXSAL_SHARED_DATA} has no meshes/: the tests that read "
-                  "shared meshes will fail; pass -DTEXSAL_SHARED_DATA=<path to shared/data>")
-endif()
-
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(TexsalModule)
 
@@ -52,7 +39,7 @@ if(TEXSAL_WITH_TORCH)
 endif()
 set(TEXSAL_SKIP_MODULES "" CACHE STRING "Module folders not to build (a developer's partial build)")
 
-# Module graph (DESIGN.md): mesh <- texture <- raycast <- gaze / saliency / simplify <- nn <- cli.
+# Module graph (docs/design.md): mesh <- texture <- raycast <- gaze / saliency / simplify <- nn <- cli.
 # Every module folder with a CMakeLists.txt is built (nn only with TEXSAL_WITH_TORCH).
 set(TEXSAL_MODULES util mesh texture raycast gaze saliency simplify render)
 set(TEXSAL_BUILT_MODULES)

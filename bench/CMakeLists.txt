@@ -16,12 +16,14 @@ foreach(src ${bench_sources})
   foreach(module ${TEXSAL_BUILT_MODULES})
     target_link_libraries(${name} PRIVATE texsal::${module})
   endforeach()
-  target_compile_definitions(${name} PRIVATE TEXSAL_SHARED_DATA_DEFAULT="${TEXSAL_SHARED_DATA}"
+  # tests/support holds the generated meshes tests and benches share (lat_long_sphere.h).
+  target_include_directories(${name} PRIVATE "${PROJECT_SOURCE_DIR}/tests")
+  target_compile_definitions(${name} PRIVATE TEXSAL_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/data"
                                              TEXSAL_BINARY_PATH="$<TARGET_FILE:texsal>")
   texsal_warnings(${name})
 endforeach()
 
-# The network bench measures inference as the texsal binary runs it: with tcmalloc (DESIGN.md).
+# The network bench measures inference as the texsal binary runs it: with tcmalloc (docs/design.md).
 foreach(torch_bench network_bench train_bench)
   if(TARGET ${torch_bench} AND TEXSAL_TCMALLOC)
     target_link_libraries(${torch_bench} PRIVATE "${TEXSAL_TCMALLOC}")

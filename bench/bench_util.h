@@ -10,13 +10,55 @@
 #include <string>
 #include <vector>
 
+#include "support/lat_long_sphere.h"
 #include "texsal/mesh/textured_mesh.h"
 
 namespace texsal::bench {
 
-inline std::string shared_data() {
-  if (const char* env = std::getenv("TEXSAL_SHARED_DATA"); env && *env) return env;
-  return TEXSAL_SHARED_DATA_DEFAULT;
+/// The repository's test corpus (tests/data): meshes/, reference/ and MANIFEST.txt.
+inline std::string corpus_dir() {
+  return TEXSAL_CORPUS_DIR;
+}
+
+/// The folder the mesh benchmarks read, laid out as tests/data/meshes (e.g. a copy of a larger
+/// collection with the same sub-folders). Default: the corpus's meshes/; `--assets DIR` on a
+/// bench's command line (see take_assets_flag) or the environment variable TEXSAL_BENCH_ASSETS
+/// overrides.
+inline std::string& assets_dir() {
+  static std::string dir = [] {
+    const char* env = std::getenv("TEXSAL_BENCH_ASSETS");
+    return env && *env ? std::string(env) : corpus_dir() + "/meshes";
+  }();
+  return dir;
+}
+
+/// Removes `--assets DIR` from argv (so the positional arguments keep their places) and sets
+/// assets_dir(). Returns false (after printing why) if DIR is missing.
+inline bool take_assets_flag(int& argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) != "--assets") continue;
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "--assets needs a folder (laid out as tests/data/meshes)\n");
+      return false;
+    }
+    assets_dir() = argv[i + 1];
+    for (int j = i; j + 2 <= argc; ++j) argv[j] = argv[j + 2];
+    argc -= 2;
+    break;
+  }
+  return true;
+}
+
+/// assets_dir() + "/" + rel, or "" (after printing that it is left out) if that file is missing.
+inline std::string asset(const std::string& rel) {
+  const std::string path = assets_dir() + "/" + rel;
+  if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
+    std::fclose(f);
+    return path;
+  }
+  std::printf("(%s: not in %s, left out; --assets DIR reads another folder)\n", rel.c_str(),
+              assets_dir().c_str());
+  return "";
 }
 
 /// Runs fn `runs` times and returns the median wall time in seconds.
@@ -32,74 +74,6 @@ inline double median_seconds(int runs, const std::function<void()>& fn) {
   return t[t.size() / 2];
 }
 
-/// A closed genus-0 latitude-longitude sphere with `segments` x (`rings` - 1) x 2 faces
-/// (166 x 99 x 2 = 32,868, the published dataset's face count), wavy so curvature varies, with a
-/// spherical UV map (seam along one meridian) and one material using a generated texture.
-inline TexturedMesh lat_long_sphere(int segments = 166, int rings = 100, int texture_size = 1024) {
-  TexturedMesh m;
-  const double pi = std::acos(-1.0);
-  auto radius = [&](double th, double ph) {
-    return 1.0 + 0.05 * std::sin(5 * th) * std::cos(7 * ph);
-  };
-  m.positions.insert(m.positions.end(), {0.f, static_cast<float>(radius(0, 0)), 0.f});
-  for (int r = 1; r < rings; ++r) {
-    const double th = pi * r / rings;
-    for (int s = 0; s < segments; ++s) {
-      const double ph = 2 * pi * s / segments;
-      const double rad = radius(th, ph);
-      m.positions.insert(m.positions.end(),
-                         {static_cast<float>(rad * std::sin(th) * std::cos(ph)),
-                          static_cast<float>(rad * std::cos(th)),
-                          static_cast<float>(rad * std::sin(th) * std::sin(ph))});
-    }
-  }
-  const int south = static_cast<int>(m.positions.size() / 3);
-  m.positions.insert(m.positions.end(), {0.f, static_cast<float>(-radius(pi, 0)), 0.f});
-  // UVs: (segments + 1) x (rings + 1) grid, so the seam column is duplicated.
-  for (int r = 0; r <= rings; ++r)
-    for (int s = 0; s <= segments; ++s)
-      m.uvs.insert(m.uvs.end(),
-                   {static_cast<float>(s) / segments, 1.f - static_cast<float>(r) / rings});
-  auto vid = [&](int r, int s) {
-    return r == 0 ? 0 : r == rings ? south : 1 + (r - 1) * segments + s % segments;
-  };
-  auto tid = [&](int r, int s) { return r * (segments + 1) + s; };
-  auto tri = [&](int r0, int s0, int r1, int s1, int r2, int s2) {
-    m.faces.insert(m.faces.end(), {vid(r0, s0), vid(r1, s1), vid(r2, s2)});
-    m.face_uvs.insert(m.face_uvs.end(), {tid(r0, s0), tid(r1, s1), tid(r2, s2)});
-  };
-  for (int r = 0; r < rings; ++r) {
-    for (int s = 0; s < segments; ++s) {
-      if (r == 0) {
-        tri(0, s, 1, s + 1, 1, s);
-      } else if (r == rings - 1) {
-        tri(r, s, r, s + 1, rings, s);
-      } else {
-        tri(r, s, r, s + 1, r + 1, s + 1);
-        tri(r, s, r + 1, s + 1, r + 1, s);
-      }
-    }
-  }
-  Image img;
-  img.width = img.height = texture_size;
-  img.channels = 3;
-  img.pixels.resize(static_cast<size_t>(texture_size) * texture_size * 3);
-  for (int y = 0; y < texture_size; ++y)
-    for (int x = 0; x < texture_size; ++x) {
-      uint8_t* p = img.pixels.data() + (static_cast<size_t>(y) * texture_size + x) * 3;
-      p[0] = static_cast<uint8_t>((x * 7) ^ (y * 3));
-      p[1] = static_cast<uint8_t>(((x / 32 + y / 32) % 2) * 200 + 20);
-      p[2] = static_cast<uint8_t>(y / 4);
-    }
-  img.name = "generated.png";
-  m.images.push_back(std::move(img));
-  Material mat;
-  mat.name = "generated";
-  mat.base_color_image = 0;
-  m.materials.push_back(mat);
-  m.face_materials.assign(m.faces.size() / 3, 0);
-  m.source_path = "lat_long_sphere";
-  return m;
-}
+using test::lat_long_sphere;
 
 }  // namespace texsal::bench

@@ -22,7 +22,7 @@ using namespace texsal;
 int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::atoi(argv[1]) : 5;
   const int threads = argc > 2 ? std::atoi(argv[2]) : 0;
-  const std::string weights = bench::shared_data() + "/reference/spot/weights.pt";
+  const std::string weights = bench::corpus_dir() + "/reference/spot/weights.pt";
   const std::string dir =
       (std::filesystem::temp_directory_path() / "texsal-bench-network").string();
   std::filesystem::create_directories(dir);

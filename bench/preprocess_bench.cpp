@@ -60,6 +60,7 @@ void run(const std::string& label, const std::string& path, int runs) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (!bench::take_assets_flag(argc, argv)) return 2;
   const int runs = argc > 1 ? std::atoi(argv[1]) : 5;
   std::printf("preprocess_bench: median of %d runs, %u hardware threads, single-threaded code\n",
               runs, std::thread::hardware_concurrency());
@@ -67,7 +68,7 @@ int main(int argc, char** argv) {
   std::filesystem::create_directories(dir);
   save_mesh(bench::lat_long_sphere(), dir + "/sphere32868.obj");
   run("generated closed sphere (OBJ + 1024^2 PNG)", dir + "/sphere32868.obj", runs);
-  run("ToyCar (glTF, 8 textures)",
-      bench::shared_data() + "/meshes/gltf-sample-assets/ToyCar/glTF/ToyCar.gltf", runs);
+  const std::string toycar = bench::asset("gltf-sample-assets/ToyCar/glTF/ToyCar.gltf");
+  if (!toycar.empty()) run("ToyCar (glTF, 8 textures)", toycar, runs);
   return 0;
 }

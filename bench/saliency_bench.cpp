@@ -62,14 +62,14 @@ void run(const std::string& label, const TexturedMesh& mesh, int runs, unsigned 
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (!bench::take_assets_flag(argc, argv)) return 2;
   const int runs = argc > 1 ? std::atoi(argv[1]) : 5;
   const unsigned cores = std::max(1, tbb::info::default_concurrency());
   std::printf("saliency_bench: median of %d runs, %u hardware threads, oneTBB concurrency %u\n",
               runs, std::thread::hardware_concurrency(), cores);
   run("generated closed sphere (32,868 faces, 1024^2 texture)", bench::lat_long_sphere(), runs,
       cores);
-  run("ToyCar (glTF, 8 textures)",
-      load_mesh(bench::shared_data() + "/meshes/gltf-sample-assets/ToyCar/glTF/ToyCar.gltf"), runs,
-      cores);
+  const std::string toycar = bench::asset("gltf-sample-assets/ToyCar/glTF/ToyCar.gltf");
+  if (!toycar.empty()) run("ToyCar (glTF, 8 textures)", load_mesh(toycar), runs, cores);
   return 0;
 }

@@ -1,5 +1,8 @@
-// texsal simplify vs meshoptimizer on the shared meshes: at 8K and 16K faces (every shared mesh
-// with more faces than the target) and ToyCar at 10 %. Columns: time (median of runs), output
+// texsal simplify vs meshoptimizer on real meshes: at 8K and 16K faces (every listed mesh with more
+// faces than the target) and ToyCar at 10 %. The meshes are read from the test corpus
+// (tests/data/meshes) or from `--assets DIR`, a folder laid out the same way with more of them
+// (bob, doll, girlStanding, hamburger, horse, MaterialsVariantsShoe are not in the corpus); a
+// mesh missing there is left out with a note. Columns: time (median of runs), output
 // faces, input triangles per second, Hausdorff and RMS (fractions of the bbox diagonal),
 // saliency-weighted RMS, texture colour error (quality.h, 100K samples per direction).
 //
@@ -244,7 +247,9 @@ std::string g_maps;  // a folder of per-face maps, or empty
 
 void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t samples,
          Totals* totals) {
-  const TexturedMesh mesh = load_mesh(bench::shared_data() + "/meshes/" + rel);
+  const std::string path = bench::asset(rel);
+  if (path.empty()) return;
+  const TexturedMesh mesh = load_mesh(path);
   const int64_t nf = mesh.num_faces();
   if (target < 0) target = std::llround(ratio * static_cast<double>(nf));
   if (target >= nf) return;
@@ -349,6 +354,7 @@ void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (!bench::take_assets_flag(argc, argv)) return 2;
   const int runs = argc > 1 ? std::atoi(argv[1]) : 3;
   const int64_t samples = argc > 2 ? std::atoll(argv[2]) : 100000;
   if (argc > 3) g_strength = std::atof(argv[3]);

@@ -6,13 +6,14 @@
 #
 #   bench/simulated_gaze_maps.sh OUT [PARTICIPANTS=30]
 #
-# Needs build/texsal; the meshes come from $TEXSAL_SHARED_DATA (default ../shared/data).
+# Needs build/texsal; the meshes come from $TEXSAL_BENCH_ASSETS, a folder laid out as
+# tests/data/meshes (default: tests/data/meshes itself; meshes missing there are left out).
 set -euo pipefail
 out=${1:?usage: bench/simulated_gaze_maps.sh OUT [PARTICIPANTS]}
 participants=${2:-30}
 root=$(cd "$(dirname "$0")/.." && pwd)
 texsal="$root/build/texsal"
-data=${TEXSAL_SHARED_DATA:-$root/../shared/data}
+data=${TEXSAL_BENCH_ASSETS:-$root/tests/data/meshes}
 [ -x "$texsal" ] || { echo "simulated_gaze_maps.sh: $texsal is missing; build first (scripts/test)" >&2; exit 1; }
 meshes=(
   keenan-crane/blub/blub_textured.obj
@@ -34,7 +35,8 @@ mkdir -p "$out"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 for rel in "${meshes[@]}"; do
-  mesh="$data/meshes/$rel"
+  mesh="$data/$rel"
+  if [ ! -f "$mesh" ]; then echo "($rel: not in $data, left out)"; continue; fi
   name=$(basename "$rel")
   name=${name%.*}
   "$texsal" predict "$mesh" -o "$work/$name.attention.csv" > /dev/null 2>&1

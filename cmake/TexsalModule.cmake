@@ -15,6 +15,11 @@ function(texsal_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wshadow -Wno-unused-parameter)
 endfunction()
 
+# Sweeps over the whole corpus with a predictor or the CLI (seconds each, minutes under ASan; the
+# readers they exercise are fuzzed and tested mesh by mesh elsewhere). A gtest filter.
+set(TEXSAL_SLOW_TESTS
+    "ClassicalSaliency.EverySharedMesh*:PredictClassicalCli.NoOptions*:CliInfo.EverySharedMesh*")
+
 # texsal_add_test_suite(<module> DEPS <targets...>): one gtest binary per tests/<module>/ folder.
 function(texsal_add_test_suite module)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
@@ -25,6 +30,9 @@ function(texsal_add_test_suite module)
   add_executable(test_${module} ${sources})
   target_link_libraries(test_${module} PRIVATE ${ARG_DEPS} texsal_test_support GTest::gtest_main)
   texsal_warnings(test_${module})
-  gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "TEXSAL_SHARED_DATA=${TEXSAL_SHARED_DATA}")
+  # Tests matching TEXSAL_SLOW_TESTS get the ctest label "slow": CI runs them once, in the plain
+  # build, and leaves them out under the sanitizers (ctest -LE slow).
+  gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${TEXSAL_SLOW_TESTS}")
+  gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 TEST_FILTER "${TEXSAL_SLOW_TESTS}"
+                       PROPERTIES LABELS slow)
 endfunction()

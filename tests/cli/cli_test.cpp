@@ -18,9 +18,9 @@ namespace {
 
 TEST(CliInfo, EverySharedMeshLoadsWithManifestFaceCount) {
   const std::vector<test::ManifestMesh> meshes = test::manifest_meshes();
-  ASSERT_GE(meshes.size(), 20u);
+  ASSERT_GE(meshes.size(), 16u);
   for (const test::ManifestMesh& e : meshes) {
-    const test::RunResult r = test::run_texsal("info --json '" + test::shared_mesh(e.path) + "'");
+    const test::RunResult r = test::run_texsal("info --json '" + test::corpus_mesh(e.path) + "'");
     ASSERT_EQ(r.exit_code, 0) << e.path << ": " << r.err;
     const nlohmann::json j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["faces"].get<long>(), e.faces) << e.path;
@@ -31,7 +31,7 @@ TEST(CliInfo, EverySharedMeshLoadsWithManifestFaceCount) {
 
 TEST(CliInfo, SpotIsAClosedManifoldWithOneTexture) {
   const test::RunResult r = test::run_texsal(
-      "info --json '" + test::shared_mesh("keenan-crane/spot/spot_textured.obj") + "'");
+      "info --json '" + test::corpus_mesh("keenan-crane/spot/spot_textured.obj") + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["faces"], 5856);
@@ -43,23 +43,23 @@ TEST(CliInfo, SpotIsAClosedManifoldWithOneTexture) {
   ASSERT_EQ(j["textures"].size(), 1u);
   EXPECT_EQ(j["textures"][0]["width"], 1024);
   const test::RunResult text =
-      test::run_texsal("info '" + test::shared_mesh("keenan-crane/spot/spot_textured.obj") + "'");
+      test::run_texsal("info '" + test::corpus_mesh("keenan-crane/spot/spot_textured.obj") + "'");
   EXPECT_NE(text.out.find("closed 2-manifold"), std::string::npos) << text.out;
 }
 
 TEST(CliPrepare, SpotReproducesReferenceInputs) {
   const std::string dir = test::temp_dir("prepare");
   const test::RunResult r =
-      test::run_texsal("prepare '" + test::shared_mesh("keenan-crane/spot/spot_textured.obj") +
+      test::run_texsal("prepare '" + test::corpus_mesh("keenan-crane/spot/spot_textured.obj") +
                        "' -o '" + dir + "/in'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(test::list_dir(dir + "/in").size(), 9u);
-  test::expect_matches_reference(dir + "/in", test::shared_data() + "/reference/spot/inputs", 1e-5);
+  test::expect_matches_reference(dir + "/in", test::reference_inputs(), 1e-5);
 }
 
 TEST(CliExport, HeatMapGlbFromValuesAndFeature) {
   const std::string dir = test::temp_dir("export");
-  const std::string spot = test::shared_mesh("keenan-crane/spot/spot_textured.obj");
+  const std::string spot = test::corpus_mesh("keenan-crane/spot/spot_textured.obj");
   std::vector<float> values(5856);
   for (size_t i = 0; i < values.size(); ++i) values[i] = static_cast<float>(i % 100) / 99.f;
   write_face_values(dir + "/v.csv", values);
@@ -130,7 +130,7 @@ TEST_F(CliBadInput, GarbageObj) {
 
 TEST_F(CliBadInput, TruncatedObj) {
   const std::string spot =
-      test::read_text(test::shared_mesh("keenan-crane/spot/spot_triangulated.obj"));
+      test::read_text(test::corpus_mesh("keenan-crane/spot/spot_triangulated.obj"));
   // Cut in the middle of the face list, inside a line: the last face refers to a missing vertex
   // or is incomplete. Keep the vertices so it is the faces that are truncated.
   const size_t f = spot.find("\nf ");
@@ -159,7 +159,7 @@ TEST_F(CliBadInput, ObjMissingTextureImage) {
 TEST_F(CliBadInput, GarbageAndTruncatedGlb) {
   const std::string g = file("garbage.glb", std::string(500, 'x'));
   expect_clean_failure("info '" + g + "'", "garbage.glb", "");
-  const std::string duck = test::read_text(test::shared_mesh("gltf-sample-assets/Duck/Duck.glb"));
+  const std::string duck = test::read_text(test::corpus_mesh("gltf-sample-assets/Duck/Duck.glb"));
   const std::string t = file("truncated.glb", duck.substr(0, duck.size() / 2));
   expect_clean_failure("export '" + t + "' -o '" + out("x.glb") + "'", "truncated.glb",
                        out("x.glb"));
@@ -178,7 +178,7 @@ TEST_F(CliBadInput, ZeroAreaFacesInPrepare) {
 }
 
 TEST_F(CliBadInput, CsvLineCountNotFaceCount) {
-  const std::string spot = test::shared_mesh("keenan-crane/spot/spot_textured.obj");
+  const std::string spot = test::corpus_mesh("keenan-crane/spot/spot_textured.obj");
   std::string csv;
   for (int i = 0; i < 5000; ++i) csv += "0.5\n";
   const std::string p = file("short.csv", csv);
@@ -187,7 +187,7 @@ TEST_F(CliBadInput, CsvLineCountNotFaceCount) {
 }
 
 TEST_F(CliBadInput, UnwritableOutputLeavesNothing) {
-  const std::string spot = test::shared_mesh("keenan-crane/spot/spot_textured.obj");
+  const std::string spot = test::corpus_mesh("keenan-crane/spot/spot_textured.obj");
   const std::string blocker = file("afile", "not a folder");
   expect_clean_failure("export '" + spot + "' -o '" + blocker + "/x.glb'", "afile", "");
 }

@@ -65,7 +65,7 @@ std::vector<float> smooth_attention(const TexturedMesh& mesh) {
 }
 
 TEST(SimulateRoundTrip, RecoveredMapCorrelatesWithTheAttentionMap) {
-  const std::string mesh_path = test::shared_mesh(kSpot);
+  const std::string mesh_path = test::corpus_mesh(kSpot);
   LoadOptions load;
   load.load_images = false;
   const TexturedMesh mesh = load_mesh(mesh_path, load);
@@ -120,7 +120,7 @@ TEST(SimulateRoundTrip, RecoveredMapCorrelatesWithTheAttentionMap) {
 }
 
 TEST(SimulateRoundTrip, DatasetLayoutIsWrittenForTraining) {
-  const std::string mesh_path = test::shared_mesh(kSpot);
+  const std::string mesh_path = test::corpus_mesh(kSpot);
   const std::string dir = test::temp_dir("dataset");
   test::write_text(dir + "/ones.csv", [] {
     std::string s;
@@ -162,7 +162,7 @@ void expect_clean_failure(const std::string& args, const std::string& out,
 
 TEST(GazeCli, BadInputFailsWithFileAndLineAndWritesNothing) {
   const std::string dir = test::temp_dir("gazecli");
-  const std::string mesh_path = test::shared_mesh(kSpot);
+  const std::string mesh_path = test::corpus_mesh(kSpot);
   const std::string stim =
       test::write_text(dir + "/s.json", "{\"mesh\": \"" + mesh_path +
                                             "\", \"center\": [0, 1.3, 0], \"radius_m\": 0.35}");
@@ -226,7 +226,7 @@ TEST(GazeCli, BadInputFailsWithFileAndLineAndWritesNothing) {
 
 TEST(GazeCli, AFailedRunLeavesAGoodOutputFolderUntouched) {
   const std::string dir = test::temp_dir("gazecli");
-  const std::string mesh_path = test::shared_mesh(kSpot);
+  const std::string mesh_path = test::corpus_mesh(kSpot);
   const std::string stim =
       test::write_text(dir + "/s.json", "{\"mesh\": \"" + mesh_path +
                                             "\", \"center\": [0, 1.3, 0], \"radius_m\": 0.35}");

@@ -134,10 +134,12 @@ double max_abs_diff(const std::vector<float>& mine, const NpyArray& ref) {
 
 TEST(Geometry, MatchesTheSpotConformanceReference) {
   // The published dataset: normals from the positions as loaded, centers and corner vectors from
-  // the normalised positions (REFERENCE_MODEL.md 3.1-3.3), float32.
-  const std::string obj = test::shared_mesh("keenan-crane/spot/spot_textured.obj");
-  const std::string ref = test::shared_data() + "/reference/spot/inputs/";
-  if (!test::file_exists(obj) || !test::file_exists(ref)) GTEST_SKIP() << "no shared data";
+  // the normalised positions (docs/reference-network.md 3.1-3.3), float32.
+  const std::string obj = test::corpus_mesh("keenan-crane/spot/spot_textured.obj");
+  // The conformance vectors are part of the repository: missing ones fail, never skip.
+  const std::string ref = test::reference_inputs() + "/";
+  ASSERT_TRUE(test::file_exists(obj)) << obj;
+  ASSERT_NE(ref, "/");
   const TexturedMesh m = test::read_obj_geometry(obj);
   const FaceGeometry raw = compute_face_geometry(m.positions, m.faces);
   const std::vector<float> p = apply_normalization(m.positions, network_normalization(m.positions));

@@ -24,7 +24,7 @@ namespace texsal {
 namespace {
 
 namespace fs = std::filesystem;
-using test::shared_mesh;
+using test::corpus_mesh;
 using test::temp_dir;
 using test::write_text;
 
@@ -269,24 +269,17 @@ const Asset kAssets[] = {
     {"gltf-sample-assets/Fox/Fox.glb", 576},
     {"gltf-sample-assets/GlassVaseFlowers/GlassVaseFlowers.glb", 14036},
     {"gltf-sample-assets/IridescenceLamp/glTF/IridescenceLamp.gltf", 18866},
-    {"gltf-sample-assets/MaterialsVariantsShoe/glTF/MaterialsVariantsShoe.gltf", 22700},
     {"gltf-sample-assets/SheenChair/glTF/SheenChair.gltf", 39936},
     {"gltf-sample-assets/ToyCar/glTF/ToyCar.gltf", 108936},
+    {"derived/ToyCar_32868.glb", 32868},
 };
 
 TEST(GltfSampleAssets, ManifestListsExactlyTheseFilesAndCounts) {
-  std::ifstream in(test::shared_data() + "/meshes/MANIFEST.txt");
-  ASSERT_TRUE(in) << "MANIFEST.txt missing";
+  // manifest_meshes() takes the "inst_tris=N" of each glTF row's details.
   std::map<std::string, int> manifest;
-  // Rows: "<path> | bytes | sha | triangles | ... | inst_tris=N uv=... ".
-  std::string line;
-  while (std::getline(in, line)) {
-    const std::string path = line.substr(0, line.find(' '));
-    const size_t at = line.find("inst_tris=");
-    const std::string ext = fs::path(path).extension().string();
-    if ((ext == ".glb" || ext == ".gltf") && at != std::string::npos) {
-      manifest[path] = std::stoi(line.substr(at + 10));
-    }
+  for (const test::ManifestMesh& m : test::manifest_meshes()) {
+    const std::string ext = fs::path(m.path).extension().string();
+    if (ext == ".glb" || ext == ".gltf") manifest[m.path] = static_cast<int>(m.faces);
   }
   ASSERT_EQ(manifest.size(), std::size(kAssets));
   for (const Asset& a : kAssets) {
@@ -299,10 +292,10 @@ class GltfSampleAsset : public ::testing::TestWithParam<Asset> {};
 
 TEST_P(GltfSampleAsset, LoadsWithManifestFaceCount) {
   const Asset& a = GetParam();
-  const TexturedMesh m = load_gltf(shared_mesh(a.path));
+  const TexturedMesh m = load_gltf(corpus_mesh(a.path));
   EXPECT_EQ(m.num_faces(), a.inst_tris);
   EXPECT_NO_THROW(validate(m));
-  EXPECT_EQ(m.source_path, shared_mesh(a.path));
+  EXPECT_EQ(m.source_path, corpus_mesh(a.path));
   // Every sample has TEXCOORD_0 on every primitive and a material on every primitive.
   ASSERT_EQ(m.face_uvs.size(), m.faces.size());
   EXPECT_EQ(std::count(m.face_uvs.begin(), m.face_uvs.end(), kNone), 0);
@@ -325,8 +318,8 @@ std::string asset_test_name(const ::testing::TestParamInfo<Asset>& param) {
 INSTANTIATE_TEST_SUITE_P(All, GltfSampleAsset, ::testing::ValuesIn(kAssets), asset_test_name);
 
 TEST(GltfSampleAssets, DuckGlbAndGltfGiveIdenticalMeshes) {
-  const TexturedMesh glb = load_gltf(shared_mesh("gltf-sample-assets/Duck/Duck.glb"));
-  const TexturedMesh gltf = load_gltf(shared_mesh("gltf-sample-assets/Duck/glTF/Duck.gltf"));
+  const TexturedMesh glb = load_gltf(corpus_mesh("gltf-sample-assets/Duck/Duck.glb"));
+  const TexturedMesh gltf = load_gltf(corpus_mesh("gltf-sample-assets/Duck/glTF/Duck.gltf"));
   EXPECT_EQ(glb.positions, gltf.positions);
   EXPECT_EQ(glb.faces, gltf.faces);
   EXPECT_EQ(glb.uvs, gltf.uvs);
@@ -345,7 +338,7 @@ TEST(GltfSampleAssets, DuckGlbAndGltfGiveIdenticalMeshes) {
 TEST(GltfSampleAssets, DuckNodeMatrixIsApplied) {
   // Duck: node 0 (matrix = 0.01 * I) has child node 2 with mesh 0, whose POSITION accessor has
   // min (-69.2985, 9.92937, -61.3282) and max (96.1799, 163.97, 53.9252) (from the file's JSON).
-  const TexturedMesh m = load_gltf(shared_mesh("gltf-sample-assets/Duck/Duck.glb"));
+  const TexturedMesh m = load_gltf(corpus_mesh("gltf-sample-assets/Duck/Duck.glb"));
   const auto [lo, hi] = bounding_box(m);
   const double s = 0.009999999776482582;
   const Eigen::Vector3d raw_lo(-69.29850006103516, 9.929369926452637, -61.32819747924805);
@@ -360,7 +353,7 @@ TEST(GltfSampleAssets, ToyCarRotationAndScaleAreApplied) {
   // ToyCar nodes 0-2: rotation +90 deg about x, scale 1e-4; so (x, y, z) -> 1e-4 (x, -z, y).
   // Raw POSITION bounds of mesh 0..2 (JSON): x [-349.9509, 384.478271] (mesh 1),
   // y [-194.049515, 369.811523], z [-126.166245, 162.062759].
-  const TexturedMesh m = load_gltf(shared_mesh("gltf-sample-assets/ToyCar/glTF/ToyCar.gltf"));
+  const TexturedMesh m = load_gltf(corpus_mesh("gltf-sample-assets/ToyCar/glTF/ToyCar.gltf"));
   const auto [lo, hi] = bounding_box(m);
   EXPECT_NEAR(lo.x(), -349.9509e-4, 1e-6);
   EXPECT_NEAR(hi.x(), 384.478271e-4, 1e-6);
@@ -374,7 +367,7 @@ TEST(GltfSampleAssets, CesiumManIsSkinnedToAnUprightRestPose) {
   // The raw CesiumMan positions are z-up (z in [0, 1.50655], y in [-0.569137, 0.569137]). glTF says
   // to ignore a skinned mesh node's own transform; rest-pose skinning through the joints (which sit
   // under the Z_UP node) stands it up. Raw positions without the skin would leave it lying along z.
-  const TexturedMesh m = load_gltf(shared_mesh("gltf-sample-assets/CesiumMan/CesiumMan.glb"));
+  const TexturedMesh m = load_gltf(corpus_mesh("gltf-sample-assets/CesiumMan/CesiumMan.glb"));
   const auto [lo, hi] = bounding_box(m);
   EXPECT_NEAR(lo.y(), 0.0, 1e-3);
   EXPECT_NEAR(hi.y(), 1.50655, 1e-3);
@@ -385,7 +378,7 @@ TEST(GltfSampleAssets, CesiumManIsSkinnedToAnUprightRestPose) {
 TEST(GltfSampleAssets, GlassVaseFlowersExpandsTheInstancedMesh) {
   // Mesh 0 (flowers, 11454 indices = 3818 triangles) is used by nodes 0 and 2, 0.12 apart in x.
   const TexturedMesh m =
-      load_gltf(shared_mesh("gltf-sample-assets/GlassVaseFlowers/GlassVaseFlowers.glb"));
+      load_gltf(corpus_mesh("gltf-sample-assets/GlassVaseFlowers/GlassVaseFlowers.glb"));
   ASSERT_EQ(m.num_faces(), 3818 + 3200 + 3818 + 3200);
   // Face order = node order: flowers1, glass, flowers2, glass.
   const int f2 = 3818 + 3200;
@@ -416,14 +409,13 @@ TEST(GltfSampleAssets, BaseColorImagesDecodedWithTheirSizes) {
       {"gltf-sample-assets/Fox/Fox.glb", {{1024, 1024}}},
       {"gltf-sample-assets/GlassVaseFlowers/GlassVaseFlowers.glb", {{1024, 1024}}},
       {"gltf-sample-assets/IridescenceLamp/glTF/IridescenceLamp.gltf", {{2048, 2048}}},
-      {"gltf-sample-assets/MaterialsVariantsShoe/glTF/MaterialsVariantsShoe.gltf",
-       {{2048, 2048}, {2048, 2048}, {2048, 2048}}},
       {"gltf-sample-assets/SheenChair/glTF/SheenChair.gltf", {{512, 512}, {512, 512}, {1024, 512}}},
       {"gltf-sample-assets/ToyCar/glTF/ToyCar.gltf", {{1024, 1024}, {512, 512}}},
+      {"derived/ToyCar_32868.glb", {{1024, 1024}, {512, 512}}},
   };
   for (const Expect& e : cases) {
     SCOPED_TRACE(e.path);
-    const TexturedMesh m = load_gltf(shared_mesh(e.path));
+    const TexturedMesh m = load_gltf(corpus_mesh(e.path));
     ASSERT_EQ(m.images.size(), e.sizes.size());
     for (size_t i = 0; i < e.sizes.size(); ++i) {
       EXPECT_EQ(m.images[i].width, e.sizes[i][0]);
@@ -438,12 +430,12 @@ TEST(GltfSampleAssets, BaseColorImagesDecodedWithTheirSizes) {
 TEST(GltfSampleAssets, ImagesAreSharedAndKeepTheirFileBytes) {
   // IridescenceLamp: three materials, all with baseColorTexture 0 -> one shared image.
   const TexturedMesh lamp =
-      load_gltf(shared_mesh("gltf-sample-assets/IridescenceLamp/glTF/IridescenceLamp.gltf"));
+      load_gltf(corpus_mesh("gltf-sample-assets/IridescenceLamp/glTF/IridescenceLamp.gltf"));
   ASSERT_EQ(lamp.materials.size(), 3u);
   ASSERT_EQ(lamp.images.size(), 1u);
   for (const Material& mat : lamp.materials) EXPECT_EQ(mat.base_color_image, 0);
   const std::string png =
-      shared_mesh("gltf-sample-assets/IridescenceLamp/glTF/IridescenceLamp_BaseColor.png");
+      corpus_mesh("gltf-sample-assets/IridescenceLamp/glTF/IridescenceLamp_BaseColor.png");
   EXPECT_EQ(lamp.images[0].encoded, read_file_bytes(png));
   EXPECT_EQ(lamp.images[0].mime_type, "image/png");
   EXPECT_EQ(fs::path(lamp.images[0].source_path), fs::absolute(png).lexically_normal());
@@ -451,7 +443,7 @@ TEST(GltfSampleAssets, ImagesAreSharedAndKeepTheirFileBytes) {
 
   // SheenChair: the two fabric variants share chair_fabric_albedo.png ("./" in the URI).
   const TexturedMesh chair =
-      load_gltf(shared_mesh("gltf-sample-assets/SheenChair/glTF/SheenChair.gltf"));
+      load_gltf(corpus_mesh("gltf-sample-assets/SheenChair/glTF/SheenChair.gltf"));
   const int mango = find_material(chair, "fabric Mystere Mango Velvet");
   const int peacock = find_material(chair, "fabric Mystere Peacock Velvet");
   ASSERT_NE(mango, kNone);
@@ -463,7 +455,7 @@ TEST(GltfSampleAssets, ImagesAreSharedAndKeepTheirFileBytes) {
   EXPECT_NEAR(chair.materials[mango].base_color[1], 0.035f, 1e-6f);
 
   // Embedded (GLB buffer view) images: the encoded bytes are a JPEG/PNG, not a file.
-  const TexturedMesh man = load_gltf(shared_mesh("gltf-sample-assets/CesiumMan/CesiumMan.glb"));
+  const TexturedMesh man = load_gltf(corpus_mesh("gltf-sample-assets/CesiumMan/CesiumMan.glb"));
   ASSERT_EQ(man.images.size(), 1u);
   EXPECT_EQ(man.images[0].mime_type, "image/jpeg");
   EXPECT_TRUE(man.images[0].source_path.empty());
@@ -473,26 +465,19 @@ TEST(GltfSampleAssets, TexCoordsAreFlippedToVUp) {
   // CesiumMan TEXCOORD_0 accessor: min (0.01407939, 0.00844598), max (0.99080598, 0.98802990) in
   // glTF's v-down convention; texsal stores v = 1 - v_gltf. (The range is not symmetric, so a
   // missing flip would show.)
-  const TexturedMesh man = load_gltf(shared_mesh("gltf-sample-assets/CesiumMan/CesiumMan.glb"));
+  const TexturedMesh man = load_gltf(corpus_mesh("gltf-sample-assets/CesiumMan/CesiumMan.glb"));
   const auto [lo, hi] = uv_range(man);
   EXPECT_NEAR(lo.x(), 0.014079390093684196, 1e-6);
   EXPECT_NEAR(hi.x(), 0.990805983543396, 1e-6);
   EXPECT_NEAR(lo.y(), 1.0 - 0.9880298972129822, 1e-6);
   EXPECT_NEAR(hi.y(), 1.0 - 0.008445978164672852, 1e-6);
-
-  // MaterialsVariantsShoe TEXCOORD_0: v_gltf in [0.035204, 0.998047].
-  const TexturedMesh shoe = load_gltf(
-      shared_mesh("gltf-sample-assets/MaterialsVariantsShoe/glTF/MaterialsVariantsShoe.gltf"));
-  const auto [slo, shi] = uv_range(shoe);
-  EXPECT_NEAR(slo.y(), 1.0 - 0.9980469942092896, 1e-6);
-  EXPECT_NEAR(shi.y(), 1.0 - 0.03520399332046509, 1e-6);
 }
 
 TEST(GltfSampleAssets, SheenChairTextureTransformSamplesTheSameTexels) {
   // "wood Brown": KHR_texture_transform offset (-0.8635584, 1.12502563), rotation 0.08726647,
   // scale (3, 3), defined on v-down UVs. texsal keeps the UVs and stores the conjugate transform.
   const TexturedMesh m =
-      load_gltf(shared_mesh("gltf-sample-assets/SheenChair/glTF/SheenChair.gltf"));
+      load_gltf(corpus_mesh("gltf-sample-assets/SheenChair/glTF/SheenChair.gltf"));
   const double ox = -0.8635584, oy = 1.12502563, r = 0.08726647, s = 3.0;
   const int wood = find_material(m, "wood Brown");
   ASSERT_NE(wood, kNone);
@@ -827,7 +812,7 @@ TEST(GltfErrors, MissingFile) {
 
 TEST(GltfErrors, TruncatedGlb) {
   const std::vector<uint8_t> duck =
-      read_file_bytes(shared_mesh("gltf-sample-assets/Duck/Duck.glb"));
+      read_file_bytes(corpus_mesh("gltf-sample-assets/Duck/Duck.glb"));
   const std::string dir = temp_dir("gltf-truncated");
   for (size_t keep : {size_t{10}, size_t{100}, duck.size() / 2, duck.size() - 1}) {
     SCOPED_TRACE(keep);
@@ -887,7 +872,7 @@ TEST(GltfErrors, GarbageBytes) {
 /// Copies Duck.gltf and the listed companions into a fresh folder.
 std::string duck_copy(const std::string& tag, const std::vector<std::string>& companions) {
   const std::string dir = temp_dir(tag);
-  const std::string src = shared_mesh("gltf-sample-assets/Duck/glTF/");
+  const std::string src = corpus_mesh("gltf-sample-assets/Duck/glTF/");
   fs::copy_file(src + "Duck.gltf", dir + "/Duck.gltf");
   for (const std::string& name : companions) fs::copy_file(src + name, dir + "/" + name);
   return dir + "/Duck.gltf";
@@ -1048,7 +1033,7 @@ TEST(GltfErrors, CyclesAndCompressionAreRejected) {
 // ------------------------------------------------------------------------------------
 
 TEST(GltfSave, DuckRoundTrip) {
-  const TexturedMesh duck = load_gltf(shared_mesh("gltf-sample-assets/Duck/Duck.glb"));
+  const TexturedMesh duck = load_gltf(corpus_mesh("gltf-sample-assets/Duck/Duck.glb"));
   const std::string path = temp_dir("gltf-save-duck") + "/duck.glb";
   save_glb(duck, path);
   const TexturedMesh back = load_gltf(path);
@@ -1066,7 +1051,7 @@ TEST(GltfSave, DuckRoundTrip) {
 
 TEST(GltfSave, SheenChairRoundTripKeepsTransformsAndSharedImages) {
   const TexturedMesh chair =
-      load_gltf(shared_mesh("gltf-sample-assets/SheenChair/glTF/SheenChair.gltf"));
+      load_gltf(corpus_mesh("gltf-sample-assets/SheenChair/glTF/SheenChair.gltf"));
   const std::string path = temp_dir("gltf-save-chair") + "/chair.glb";
   save_glb(chair, path);
   const TexturedMesh back = load_gltf(path);

@@ -19,9 +19,9 @@ namespace texsal {
 namespace {
 
 namespace fs = std::filesystem;
+using test::corpus_dir;
+using test::corpus_mesh;
 using test::read_text;
-using test::shared_data;
-using test::shared_mesh;
 using test::temp_dir;
 using test::write_text;
 
@@ -102,27 +102,17 @@ void expect_same_mesh(const TexturedMesh& a, const TexturedMesh& b) {
   }
 }
 
-/// Triangle counts of the OBJ rows of shared/data/meshes/MANIFEST.txt, keyed by relative path.
+/// Triangle counts of the OBJ rows of the corpus's MANIFEST.txt, keyed by path under meshes/.
 std::map<std::string, int64_t> manifest_triangles() {
   std::map<std::string, int64_t> out;
-  std::istringstream in(read_text(shared_data() + "/meshes/MANIFEST.txt"));
-  for (std::string line; std::getline(in, line);) {
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> cols;
-    size_t b = 0;
-    for (size_t e; (e = line.find(" | ", b)) != std::string::npos; b = e + 3) {
-      cols.push_back(line.substr(b, e - b));
-    }
-    cols.push_back(line.substr(b));
-    if (cols.size() > 3 && fs::path(cols[0]).extension() == ".obj" && !cols[3].empty()) {
-      out[cols[0]] = std::stoll(cols[3]);
-    }
+  for (const test::ManifestMesh& m : test::manifest_meshes()) {
+    if (fs::path(m.path).extension() == ".obj") out[m.path] = m.faces;
   }
   return out;
 }
 
 // ---------------------------------------------------------------------------------------------
-// The shared assets
+// The corpus's OBJ assets (tests/data/meshes)
 
 struct SharedObj {
   const char* rel;
@@ -135,50 +125,44 @@ struct SharedObj {
 const SharedObj kSharedObjs[] = {
     {"keenan-crane/spot/spot_textured.obj", 5856, 2930, 3225, 1, 1},
     {"keenan-crane/spot/spot_triangulated.obj", 5856, 2930, 3225, 0, 0},
-    {"keenan-crane/bob/bob_tri.obj", 10688, 5344, 5647, 1, 1},
     {"keenan-crane/blub/blub_textured.obj", 14208, 7106, 7317, 1, 1},
-    {"keenan-crane/blub/blub_triangulated.obj", 14208, 7106, 7317, 0, 0},
     {"sweethome3d/boyStanding/boyStanding.obj", 17000, 9355, 7334, 12, 9},
     {"sweethome3d/bulldog/bulldog.obj", 17760, 8970, 6251, 5, 1},
     {"sweethome3d/dafTruck/dafTruck.obj", 5516, 5270, 5408, 5, 1},
-    {"sweethome3d/doll/doll.obj", 11324, 5822, 2476, 3, 1},
-    {"sweethome3d/girlStanding/girlStanding.obj", 18424, 10503, 6681, 10, 9},
-    {"sweethome3d/hamburger/hamburger.obj", 27436, 15527, 8762, 6, 6},
-    {"sweethome3d/horse/horse.obj", 10184, 5094, 5578, 1, 1},
     {"sweethome3d/teddyBear/teddyBear.obj", 27552, 13859, 7831, 2, 1},
 };
 
 TEST(ObjSharedMeshes, EveryObjLoadsWithTheManifestFaceCount) {
-  const std::string root = shared_data() + "/meshes";
+  const std::string root = corpus_dir() + "/meshes";
   std::set<std::string> on_disk;
   for (const auto& e : fs::recursive_directory_iterator(root)) {
     if (e.path().extension() == ".obj") on_disk.insert(fs::relative(e.path(), root).string());
   }
   std::set<std::string> listed;
   for (const SharedObj& s : kSharedObjs) listed.insert(s.rel);
-  EXPECT_EQ(on_disk, listed) << "an OBJ was added to or removed from shared/data/meshes";
+  EXPECT_EQ(on_disk, listed) << "an OBJ was added to or removed from tests/data/meshes";
 
   const std::map<std::string, int64_t> manifest = manifest_triangles();
   EXPECT_EQ(manifest.size(), on_disk.size());
   for (const SharedObj& s : kSharedObjs) {
     SCOPED_TRACE(s.rel);
     testing::internal::CaptureStderr();
-    const TexturedMesh m = load_obj(shared_mesh(s.rel));
+    const TexturedMesh m = load_obj(corpus_mesh(s.rel));
     const std::string err = testing::internal::GetCapturedStderr();
-    EXPECT_EQ(err, "") << "the shared assets load without warnings";
+    EXPECT_EQ(err, "") << "the corpus assets load without warnings";
     EXPECT_NO_THROW(validate(m));
     ASSERT_TRUE(manifest.count(s.rel));
     EXPECT_EQ(m.num_faces(), manifest.at(s.rel));
     EXPECT_EQ(m.num_faces(), s.faces);
     EXPECT_EQ(m.num_vertices(), s.vertices);
     EXPECT_EQ(m.num_uvs(), s.uvs);
-    EXPECT_EQ(m.face_uvs.size(), m.faces.size()) << "every shared mesh has texcoords";
+    EXPECT_EQ(m.face_uvs.size(), m.faces.size()) << "every corpus mesh has texcoords";
     EXPECT_EQ(std::count(m.face_uvs.begin(), m.face_uvs.end(), kNone), 0);
     EXPECT_EQ(m.face_materials.size(), static_cast<size_t>(m.num_faces()));
     EXPECT_EQ(m.materials.size(), s.materials);
     EXPECT_EQ(m.images.size(), s.images);
     EXPECT_TRUE(m.colors.empty());
-    EXPECT_EQ(m.source_path, shared_mesh(s.rel));
+    EXPECT_EQ(m.source_path, corpus_mesh(s.rel));
     if (s.materials > 0) {  // every face of these files follows a usemtl of a defined material
       EXPECT_EQ(std::count(m.face_materials.begin(), m.face_materials.end(), kNone), 0);
     } else {
@@ -188,7 +172,7 @@ TEST(ObjSharedMeshes, EveryObjLoadsWithTheManifestFaceCount) {
 }
 
 TEST(ObjSharedMeshes, SpotHasOneMaterialWithA1024Image) {
-  const TexturedMesh m = load_obj(shared_mesh("keenan-crane/spot/spot_textured.obj"));
+  const TexturedMesh m = load_obj(corpus_mesh("keenan-crane/spot/spot_textured.obj"));
   ASSERT_EQ(m.materials.size(), 1u);
   const Material& mat = m.materials[0];
   EXPECT_EQ(mat.name, "spot");
@@ -204,7 +188,7 @@ TEST(ObjSharedMeshes, SpotHasOneMaterialWithA1024Image) {
   EXPECT_EQ(img.channels, 3);
   EXPECT_EQ(img.name, "spot_texture.png");
   EXPECT_EQ(img.mime_type, "image/png");
-  EXPECT_EQ(img.encoded, read_bytes(shared_mesh("keenan-crane/spot/spot_texture.png")));
+  EXPECT_EQ(img.encoded, read_bytes(corpus_mesh("keenan-crane/spot/spot_texture.png")));
   EXPECT_EQ(m.face_image(0), &m.images[0]);
   EXPECT_EQ(m.face_image(m.num_faces() - 1), &m.images[0]);
   // First face of the file: "f 739/1 735/2 736/3".
@@ -219,13 +203,13 @@ TEST(ObjSharedMeshes, SpotHasOneMaterialWithA1024Image) {
 }
 
 TEST(ObjSharedMeshes, MaterialsSharingAFileShareOneImage) {
-  const TexturedMesh truck = load_obj(shared_mesh("sweethome3d/dafTruck/dafTruck.obj"));
+  const TexturedMesh truck = load_obj(corpus_mesh("sweethome3d/dafTruck/dafTruck.obj"));
   ASSERT_EQ(truck.materials.size(), 5u);
   for (const Material& mat : truck.materials) EXPECT_EQ(mat.base_color_image, 0) << mat.name;
   EXPECT_EQ(truck.images[0].name, "DAF_XF.jpg");
   EXPECT_EQ(truck.images[0].mime_type, "image/jpeg");
 
-  const TexturedMesh boy = load_obj(shared_mesh("sweethome3d/boyStanding/boyStanding.obj"));
+  const TexturedMesh boy = load_obj(corpus_mesh("sweethome3d/boyStanding/boyStanding.obj"));
   std::map<std::string, int32_t> image_of;
   for (const Material& mat : boy.materials) image_of[mat.name] = mat.base_color_image;
   // RL_Skin.002, RL_Skin01.002 and Skin.002 all use Boy_Standing_3.jpg.
@@ -237,7 +221,7 @@ TEST(ObjSharedMeshes, MaterialsSharingAFileShareOneImage) {
 }
 
 TEST(ObjSharedMeshes, BulldogKdAndMaterialsWithoutImage) {
-  const TexturedMesh m = load_obj(shared_mesh("sweethome3d/bulldog/bulldog.obj"));
+  const TexturedMesh m = load_obj(corpus_mesh("sweethome3d/bulldog/bulldog.obj"));
   ASSERT_EQ(m.materials.size(), 5u);
   EXPECT_EQ(m.materials[0].name, "peau");
   EXPECT_FLOAT_EQ(m.materials[0].base_color[0], 0.35f);
@@ -482,7 +466,7 @@ TEST(ObjErrors, MissingFileIsIOError) {
 TEST(ObjErrors, BinaryFileIsInvalidInput) {
   const std::string dir = temp_dir("obj-binary");
   const std::string path = dir + "/image.obj";
-  write_bytes(path, read_bytes(shared_mesh("keenan-crane/spot/spot_texture.png")));
+  write_bytes(path, read_bytes(corpus_mesh("keenan-crane/spot/spot_texture.png")));
   const std::string msg = message_of<InvalidInputError>([&] { load_obj(path); });
   EXPECT_NE(msg.find("image.obj"), std::string::npos) << msg;
   EXPECT_NE(msg.find("binary"), std::string::npos) << msg;
@@ -511,7 +495,7 @@ TEST(ObjErrors, GarbageTextIsInvalidInput) {
 
 TEST(ObjErrors, TruncatedFileIsInvalidInputWithTheLine) {
   const std::string dir = temp_dir("obj-truncated");
-  const std::vector<uint8_t> spot = read_bytes(shared_mesh("keenan-crane/spot/spot_textured.obj"));
+  const std::vector<uint8_t> spot = read_bytes(corpus_mesh("keenan-crane/spot/spot_textured.obj"));
   const std::string text(spot.begin(), spot.end());
   auto line_of = [&](size_t offset) {
     return std::count(text.begin(), text.begin() + offset, '\n') + 1;
@@ -746,7 +730,7 @@ TEST(ObjErrors, MangledFilesNeverCrash) {
 // Save
 
 TEST(ObjSave, RoundTripSpot) {
-  const std::string src = shared_mesh("keenan-crane/spot/spot_textured.obj");
+  const std::string src = corpus_mesh("keenan-crane/spot/spot_textured.obj");
   const TexturedMesh a = load_obj(src);
   const std::string dir = temp_dir("obj-save-spot") + "/out";
   save_obj(a, dir + "/spot_copy.obj");
@@ -754,7 +738,7 @@ TEST(ObjSave, RoundTripSpot) {
             (std::vector<std::string>{"spot_copy.mtl", "spot_copy.obj", "spot_texture.png"}))
       << "no temporary files are left behind";
   EXPECT_EQ(read_bytes(dir + "/spot_texture.png"),
-            read_bytes(shared_mesh("keenan-crane/spot/spot_texture.png")))
+            read_bytes(corpus_mesh("keenan-crane/spot/spot_texture.png")))
       << "the original image bytes are copied, not re-encoded";
   const std::string obj_text = read_text(dir + "/spot_copy.obj");
   EXPECT_NE(obj_text.find("mtllib spot_copy.mtl\n"), std::string::npos);
@@ -770,7 +754,7 @@ TEST(ObjSave, RoundTripSpot) {
 
 TEST(ObjSave, RoundTripMultiMaterialPolygonMesh) {
   // dafTruck: quads and n-gons, 5 materials sharing one JPEG.
-  const TexturedMesh a = load_obj(shared_mesh("sweethome3d/dafTruck/dafTruck.obj"));
+  const TexturedMesh a = load_obj(corpus_mesh("sweethome3d/dafTruck/dafTruck.obj"));
   const std::string dir = temp_dir("obj-save-truck");
   save_obj(a, dir + "/truck.obj");
   EXPECT_EQ(test::list_dir(dir),

@@ -223,8 +223,8 @@ TEST(Topology, DuplicatedFaceMakesItsEdgesNonManifold) {
 // ---------------------------------------------------------------------------------------------
 // Rings
 
-// The published algorithm (REFERENCE_MODEL.md 3.5), reimplemented row by row. Returns false in
-// `ok` where the Python script would fail (ragged ring_1, or misaligned ring_2 / ring_3 rows).
+// The published algorithm (docs/reference-network.md 3.5), reimplemented row by row. Returns false
+// in `ok` where the Python script would fail (ragged ring_1, or misaligned ring_2 / ring_3 rows).
 struct PublishedRings {
   Rows ring1, ring2, ring3;
   bool ok = true;
@@ -418,9 +418,11 @@ TEST(Rings, OpenMeshRowsAreValidAndClosedPartsUnchanged) {
 TEST(Rings, MatchTheSpotConformanceReference) {
   // The published preprocessing's arrays for the conformance mesh (OBJ vertex order, no welding
   // needed: spot is a closed genus-0 mesh with V = F/2 + 2).
-  const std::string obj = test::shared_mesh("keenan-crane/spot/spot_textured.obj");
-  const std::string ref = test::shared_data() + "/reference/spot/inputs/";
-  if (!test::file_exists(obj) || !test::file_exists(ref)) GTEST_SKIP() << "no shared data";
+  const std::string obj = test::corpus_mesh("keenan-crane/spot/spot_textured.obj");
+  // The conformance vectors are part of the repository: missing ones fail, never skip.
+  const std::string ref = test::reference_inputs() + "/";
+  ASSERT_TRUE(test::file_exists(obj)) << obj;
+  ASSERT_NE(ref, "/");
   const TexturedMesh m = test::read_obj_geometry(obj);
   ASSERT_EQ(m.num_faces(), 5856);
   const Topology t = build_topology(m);

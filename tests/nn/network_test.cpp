@@ -1,5 +1,5 @@
 // The published network: architecture, checkpoint import and exact conformance with the reference
-// vectors in ../shared/data/reference/spot (random weights, randomized BatchNorm statistics).
+// vectors in tests/data/reference/spot (random weights, randomized BatchNorm statistics).
 #include "texsal/nn/network.h"
 
 #include <gtest/gtest.h>
@@ -17,8 +17,10 @@
 namespace texsal {
 namespace {
 
+// The conformance vectors in the corpus; the .npy inputs come decompressed from their .npy.gz.
 std::string spot_ref(const std::string& rel) {
-  return test::shared_data() + "/reference/spot/" + rel;
+  if (rel.rfind("inputs/", 0) == 0) return test::reference_inputs() + "/" + rel.substr(7);
+  return test::reference_file(rel);
 }
 
 // The reference inputs (independent of texsal's preprocessing) as NetworkInputs.
@@ -55,7 +57,7 @@ TEST(Network, ParameterCountAndStateDictNamesMatchThePublishedModel) {
   int64_t params = 0, buffers = 0;
   for (const auto& p : net->parameters()) params += p.numel();
   for (const auto& b : net->buffers()) buffers += b.numel();
-  EXPECT_EQ(params, 5191305);  // REFERENCE_MODEL.md 1.4
+  EXPECT_EQ(params, 5191305);  // docs/reference-network.md 1.4
   EXPECT_EQ(buffers, 10509);
   const StateDict dict = read_torch_state_dict(spot_ref("weights.pt"));
   std::set<std::string> file_keys, net_keys;
@@ -86,15 +88,16 @@ TEST(Network, SpotMatchesExpectedSaliencyOnBothPaths) {
   const double err_fast = max_abs(f, expected);
   std::printf("spot conformance: module graph max abs %.3g, fast path %.3g, graph vs fast %.3g\n",
               err_graph, err_fast, max_abs(f, g));
-  EXPECT_LE(err_graph, 1e-3);
-  EXPECT_LE(err_fast, 1e-3);
-  // Both paths are within 1e-4 of the float64 reference, with rounding errors of either sign.
+  EXPECT_LE(err_graph, test::kConformanceTolerance);
+  EXPECT_LE(err_fast, test::kConformanceTolerance);
+  // Both paths are about 1e-4 from the float64 reference (measured 1.1e-4 and 9.3e-5), with
+  // rounding errors of either sign.
   EXPECT_LE(max_abs(f, g), 3e-4);
   // The vectors are made so that a wrong neighbour order fails by far more than the tolerance.
   NetworkInputs swapped = in;
   for (int64_t i = 0; i < in.num_faces; ++i)
     std::swap(swapped.neighbors[3 * i], swapped.neighbors[3 * i + 2]);
-  EXPECT_GT(max_abs(fast.predict(swapped), expected), 1e-3);
+  EXPECT_GT(max_abs(fast.predict(swapped), expected), test::kConformanceTolerance);
 }
 
 TEST(Network, FastTexturePathEqualsGridSampleGraphOnOpenUvs) {

@@ -11,22 +11,21 @@
 namespace texsal {
 namespace {
 
-const std::string kWeights = "/reference/spot/weights.pt";
+const std::string kWeights = test::reference_file("weights.pt");
 
 TEST(PredictCli, SpotEqualsExpectedSaliency) {
   const std::string dir = test::temp_dir("predict");
-  const test::RunResult r =
-      test::run_texsal("predict '" + test::shared_mesh("keenan-crane/spot/spot_textured.obj") +
-                       "' --weights '" + test::shared_data() + kWeights + "' -o '" + dir +
-                       "/spot.csv' --export '" + dir + "/spot.glb'");
+  const test::RunResult r = test::run_texsal(
+      "predict '" + test::corpus_mesh("keenan-crane/spot/spot_textured.obj") + "' --weights '" +
+      kWeights + "' -o '" + dir + "/spot.csv' --export '" + dir + "/spot.glb'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<float> got = read_face_values(dir + "/spot.csv", 5856);
   const std::vector<float> want =
-      read_face_values(test::shared_data() + "/reference/spot/expected_saliency.csv", 5856);
+      read_face_values(test::reference_file("expected_saliency.csv"), 5856);
   double err = 0;
   for (size_t i = 0; i < got.size(); ++i) err = std::max(err, std::abs(double(got[i]) - want[i]));
   std::printf("texsal predict spot: max abs %.3g vs expected_saliency.csv\n", err);
-  EXPECT_LE(err, 1e-3);
+  EXPECT_LE(err, test::kConformanceTolerance);
   EXPECT_TRUE(test::file_exists(dir + "/spot.glb"));
 }
 
@@ -43,10 +42,9 @@ TEST(PredictCli, NetworkCommandsRunInTexsalNnBesideTexsal) {
   std::filesystem::copy_file(TEXSAL_BINARY, alone);
   std::filesystem::permissions(alone, std::filesystem::perms::owner_all);
   const std::string out_csv = dir + "/spot.csv";
-  const std::string cmd = "'" + alone + "' predict '" +
-                          test::shared_mesh("keenan-crane/spot/spot_textured.obj") +
-                          "' --weights '" + test::shared_data() + kWeights + "' -o '" + out_csv +
-                          "' 2>'" + dir + "/err.txt'";
+  const std::string cmd =
+      "'" + alone + "' predict '" + test::corpus_mesh("keenan-crane/spot/spot_textured.obj") +
+      "' --weights '" + kWeights + "' -o '" + out_csv + "' 2>'" + dir + "/err.txt'";
   const int status = std::system(cmd.c_str());
   EXPECT_NE(status, 0);
   const std::string err = test::read_text(dir + "/err.txt");
@@ -56,7 +54,7 @@ TEST(PredictCli, NetworkCommandsRunInTexsalNnBesideTexsal) {
   EXPECT_FALSE(test::file_exists(out_csv));
   // Without the network the same copy works: the training-free default needs no LibTorch.
   const std::string classical = "'" + alone + "' predict '" +
-                                test::shared_mesh("keenan-crane/spot/spot_textured.obj") +
+                                test::corpus_mesh("keenan-crane/spot/spot_textured.obj") +
                                 "' -o '" + out_csv + "' 2>/dev/null";
   EXPECT_EQ(std::system(classical.c_str()), 0);
   EXPECT_EQ(read_face_values(out_csv, 5856).size(), 5856u);
@@ -65,11 +63,10 @@ TEST(PredictCli, NetworkCommandsRunInTexsalNnBesideTexsal) {
 TEST(PredictCli, SeveralMeshesFromAListIntoAFolder) {
   const std::string dir = test::temp_dir("predict");
   test::write_text(dir + "/list.txt",
-                   "# meshes\n" + test::shared_mesh("keenan-crane/spot/spot_textured.obj") + "\n" +
-                       test::shared_mesh("gltf-sample-assets/Duck/Duck.glb") + "\n");
-  const test::RunResult r =
-      test::run_texsal("predict --list '" + dir + "/list.txt' --weights '" + test::shared_data() +
-                       kWeights + "' -o '" + dir + "/out'");
+                   "# meshes\n" + test::corpus_mesh("keenan-crane/spot/spot_textured.obj") + "\n" +
+                       test::corpus_mesh("gltf-sample-assets/Duck/Duck.glb") + "\n");
+  const test::RunResult r = test::run_texsal("predict --list '" + dir + "/list.txt' --weights '" +
+                                             kWeights + "' -o '" + dir + "/out'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(read_face_values(dir + "/out/spot_textured_saliency.csv").size(), 5856u);
   const std::vector<float> duck = read_face_values(dir + "/out/Duck_saliency.csv", 4212);
@@ -88,13 +85,12 @@ TEST(PredictCli, OpenMeshWarnsAboutThePaddingRule) {
   const std::string dir = test::temp_dir("predict");
   test::write_text(dir + "/quad.mtl", "newmtl m\nKd 1 1 1\nmap_Kd tex.png\n");
   test::write_text(dir + "/tex.png",
-                   test::read_text(test::shared_mesh("keenan-crane/spot/spot_texture.png")));
+                   test::read_text(test::corpus_mesh("keenan-crane/spot/spot_texture.png")));
   test::write_text(dir + "/quad.obj",
                    "mtllib quad.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\n"
                    "vt 0 1\nusemtl m\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n");
-  const test::RunResult r =
-      test::run_texsal("predict '" + dir + "/quad.obj' --weights '" + test::shared_data() +
-                       kWeights + "' -o '" + dir + "/q.csv'");
+  const test::RunResult r = test::run_texsal("predict '" + dir + "/quad.obj' --weights '" +
+                                             kWeights + "' -o '" + dir + "/q.csv'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(read_face_values(dir + "/q.csv").size(), 2u);
   EXPECT_NE(r.err.find("not a closed 2-manifold (4 boundary"), std::string::npos) << r.err;
@@ -109,22 +105,21 @@ void expect_one_line_error(const std::string& args, const std::string& needle) {
 }
 
 TEST(PredictCli, BadInput) {
-  const std::string spot = test::shared_mesh("keenan-crane/spot/spot_textured.obj");
+  const std::string spot = test::corpus_mesh("keenan-crane/spot/spot_textured.obj");
   const std::string dir = test::temp_dir("predict");
   expect_one_line_error("predict '" + spot + "' --method network", "--weights");
   const std::string half = dir + "/half.pt";
-  const std::string bytes = test::read_text(test::shared_data() + kWeights);
+  const std::string bytes = test::read_text(kWeights);
   test::write_text(half, bytes.substr(0, bytes.size() / 3));
   expect_one_line_error("predict '" + spot + "' --weights '" + half + "' -o '" + dir + "/x.csv'",
                         "half.pt");
   EXPECT_FALSE(test::file_exists(dir + "/x.csv"));
   // No texture coordinates: the untextured original of spot.
-  expect_one_line_error("predict '" + test::shared_mesh("keenan-crane/spot/spot_triangulated.obj") +
-                            "' --weights '" + test::shared_data() + kWeights + "'",
+  expect_one_line_error("predict '" + test::corpus_mesh("keenan-crane/spot/spot_triangulated.obj") +
+                            "' --weights '" + kWeights + "'",
                         "texture");
-  expect_one_line_error(
-      "predict '" + spot + "' --weights '" + test::shared_data() + kWeights + "' --device cuda",
-      "cuda");
+  expect_one_line_error("predict '" + spot + "' --weights '" + kWeights + "' --device cuda",
+                        "cuda");
 }
 
 }  // namespace

@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
-#include "../../bench/bench_util.h"
+#include "support/lat_long_sphere.h"
 #include "support/test_helpers.h"
 #include "texsal/mesh/mesh_io.h"
 #include "texsal/nn/checkpoint.h"
@@ -33,7 +33,7 @@ std::string make_dataset(const std::string& root, int n, unsigned seed = 1) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0, 1);
   for (int i = 0; i < n; ++i) {
-    TexturedMesh m = bench::lat_long_sphere(14 + 2 * (i % 4), 9 + (i % 3), 32);
+    TexturedMesh m = test::lat_long_sphere(14 + 2 * (i % 4), 9 + (i % 3), 32);
     Image& img = m.images[0];
     img = Image();
     img.width = img.height = 32;
@@ -322,7 +322,7 @@ TEST(PackedBatch, EqualsTheStackedBatchInTrainMode) {
 }
 
 TEST(Checkpoint, PublishedReferenceRoundTripsBitExactly) {
-  const std::string ref = test::shared_data() + "/reference/spot/weights.pt";
+  const std::string ref = test::reference_file("weights.pt");
   if (!test::file_exists(ref)) GTEST_FAIL() << "missing " << ref;
   const StateDict in = read_torch_state_dict(ref);
   nn::TexMeshSaliencyNet net;

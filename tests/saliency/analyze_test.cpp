@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "../../bench/bench_util.h"
+#include "support/lat_long_sphere.h"
 #include "support/test_helpers.h"
 #include "texsal/mesh/mesh_io.h"
 #include "texsal/saliency/face_values.h"
@@ -19,8 +19,8 @@ namespace {
 // generated textured meshes; the ground truth is the geometric saliency map (so salient faces are
 // the curved ones).
 std::string make_dataset(const std::string& root) {
-  const TexturedMesh a = bench::lat_long_sphere(40, 30, 64);
-  const TexturedMesh b = bench::lat_long_sphere(50, 24, 64);
+  const TexturedMesh a = test::lat_long_sphere(40, 30, 64);
+  const TexturedMesh b = test::lat_long_sphere(50, 24, 64);
   int i = 0;
   for (const TexturedMesh* m : {&a, &b}) {
     const std::string name = "mesh" + std::to_string(i++);

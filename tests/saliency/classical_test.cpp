@@ -9,7 +9,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "../../bench/bench_util.h"
+#include "support/lat_long_sphere.h"
 #include "support/test_helpers.h"
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/geometry.h"
@@ -157,7 +157,7 @@ TEST(ClassicalSaliency, TexturelessMeshFallsBackToGeometryWithAWarning) {
 }
 
 TEST(ClassicalSaliency, ClassicalWeightFollowsTexturedness) {
-  const TexturedMesh m = bench::lat_long_sphere(60, 40, 128);
+  const TexturedMesh m = test::lat_long_sphere(60, 40, 128);
   const SaliencyPrediction c = predict_classical(m, SaliencyMethod::kClassical);
   EXPECT_EQ(c.method_used, SaliencyMethod::kClassical);
   EXPECT_GT(c.texturedness, 0.5);  // the generated texture is strongly coloured
@@ -183,7 +183,7 @@ TexturedMesh transformed(const TexturedMesh& m, double scale) {
 }
 
 TEST(ClassicalSaliency, MapsAreInvariantToScaleAndRigidMotion) {
-  TexturedMesh m = bench::lat_long_sphere(80, 50, 256);
+  TexturedMesh m = test::lat_long_sphere(80, 50, 256);
   const TexturedMesh moved = transformed(m, 37.5);
   for (SaliencyMethod method : {SaliencyMethod::kGeometry, SaliencyMethod::kTexture}) {
     const std::vector<float> a = predict_classical(m, method).values;
@@ -222,9 +222,9 @@ std::vector<std::string> manifest_meshes() {
 
 TEST(ClassicalSaliency, EverySharedMeshGetsAFiniteMapInUnitRange) {
   const std::vector<std::string> meshes = manifest_meshes();
-  ASSERT_GE(meshes.size(), 20u);
+  ASSERT_GE(meshes.size(), 16u);
   for (const std::string& rel : meshes) {
-    const TexturedMesh m = load_mesh(test::shared_mesh(rel));
+    const TexturedMesh m = load_mesh(test::corpus_mesh(rel));
     const SaliencyPrediction p = predict_classical(m, SaliencyMethod::kClassical);
     ASSERT_EQ(p.values.size(), static_cast<size_t>(m.num_faces())) << rel;
     float lo = 1, hi = 0;

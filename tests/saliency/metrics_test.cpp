@@ -1,5 +1,5 @@
 // Metric values against hand-computed numbers, including the degenerate cases of
-// REFERENCE_MODEL.md section 5 (constant maps, empty fixations): a defined value and a flag.
+// docs/reference-network.md section 5 (constant maps, empty fixations): a defined value and a flag.
 #include "texsal/saliency/metrics.h"
 
 #include <gtest/gtest.h>

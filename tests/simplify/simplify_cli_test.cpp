@@ -16,7 +16,7 @@ namespace texsal {
 namespace {
 
 std::string spot() {
-  return test::shared_mesh("keenan-crane/spot/spot_textured.obj");
+  return test::corpus_mesh("keenan-crane/spot/spot_textured.obj");
 }
 
 std::vector<std::string> lines(const std::string& text) {
@@ -157,7 +157,7 @@ TEST(SimplifyCli, PartsFlagChoosesTheFirstPhaseAndTheReportCountsIt) {
 TEST(SimplifyCli, GlbOutputWithRatio) {
   const std::string dir = test::temp_dir("simplify-glb");
   const test::RunResult r =
-      test::run_texsal("simplify '" + test::shared_mesh("gltf-sample-assets/Duck/Duck.glb") +
+      test::run_texsal("simplify '" + test::corpus_mesh("gltf-sample-assets/Duck/Duck.glb") +
                        "' --ratio 0.25 -o " + dir + "/duck.glb");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const TexturedMesh out = load_mesh(dir + "/duck.glb");
@@ -168,7 +168,7 @@ TEST(SimplifyCli, GlbOutputWithRatio) {
 TEST(SimplifyCli, PredictComputesTheSaliencyFirst) {
   const std::string dir = test::temp_dir("simplify-predict");
   const test::RunResult r = test::run_texsal(
-      "simplify '" + test::shared_mesh("gltf-sample-assets/Duck/Duck.glb") +
+      "simplify '" + test::corpus_mesh("gltf-sample-assets/Duck/Duck.glb") +
       "' --faces 1000 --predict=geometry -o " + dir + "/duck.obj --report " + dir + "/r.json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(test::read_text(dir + "/r.json"));
@@ -176,7 +176,7 @@ TEST(SimplifyCli, PredictComputesTheSaliencyFirst) {
   EXPECT_EQ(j["output_faces"], 1000);
   EXPECT_EQ(lines(test::read_text(dir + "/duck.saliency.csv")).size(), 1000u);
   const test::RunResult bad =
-      test::run_texsal("simplify '" + test::shared_mesh("gltf-sample-assets/Duck/Duck.glb") +
+      test::run_texsal("simplify '" + test::corpus_mesh("gltf-sample-assets/Duck/Duck.glb") +
                        "' --faces 1000 --predict=bogus -o " + dir + "/bad.obj");
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_NE(bad.err.find("--predict 'bogus' is unknown"), std::string::npos) << bad.err;

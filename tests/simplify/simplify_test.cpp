@@ -260,7 +260,7 @@ TEST(SimplifyTest, PartsOnThreadsKeepNearlyTheQualityOfOneGlobalOrder) {
   // the last, global phase). On blub at 3,000 faces, against one global greedy order: the same
   // face count, and distances within a few per cent (bench: 1-2 % on geometric means), for a
   // power of two and for 7 parts (uneven median cuts).
-  const TexturedMesh in = load_mesh(test::shared_mesh("keenan-crane/blub/blub_textured.obj"));
+  const TexturedMesh in = load_mesh(test::corpus_mesh("keenan-crane/blub/blub_textured.obj"));
   SimplifyOptions opt;
   opt.target_faces = 3000;
   opt.parts = 1;
@@ -294,7 +294,7 @@ TEST(SimplifyTest, CostIsAMeanSquaredDistanceSoNoSmallFeatureGoesCheaply) {
   // offset: GlassVaseFlowers at 8,000 faces ended 1.84e-3 diagonals off at worst, against
   // meshoptimizer's 1.05e-3 (bench/simplify_bench.cpp, 20K samples as here).
   const TexturedMesh in =
-      load_mesh(test::shared_mesh("gltf-sample-assets/GlassVaseFlowers/GlassVaseFlowers.glb"));
+      load_mesh(test::corpus_mesh("gltf-sample-assets/GlassVaseFlowers/GlassVaseFlowers.glb"));
   SimplifyOptions opt;
   opt.target_faces = 8000;
   const SimplifyResult r = simplify(in, opt);
@@ -351,7 +351,7 @@ TEST(SimplifyTest, TetrahedronKeepsItsFourFaces) {
 TEST(SimplifyTest, SameResultForAnyThreadCount) {
   // Threads fill the queue, classify beside the quadrics and run the first phase's parts; the
   // parts, their rounds and the last phase's order are fixed whatever the thread count.
-  const TexturedMesh in = load_mesh(test::shared_mesh("keenan-crane/spot/spot_textured.obj"));
+  const TexturedMesh in = load_mesh(test::corpus_mesh("keenan-crane/spot/spot_textured.obj"));
   const auto box = bounding_box(in);
   Eigen::Vector3d head = 0.5 * (box.first + box.second);
   head.z() = box.second.z();
@@ -389,26 +389,25 @@ TEST(SimplifyTest, SameResultForAnyThreadCount) {
   }
 }
 
-std::vector<std::string> shared_meshes() {
+// The corpus meshes (tests/data/meshes) of every kind: closed OBJ, GLB with skins and instances,
+// OBJ with quads and many materials, tiling UVs, open sheets.
+std::vector<std::string> corpus_meshes() {
   return {"keenan-crane/spot/spot_textured.obj",
-          "keenan-crane/bob/bob_tri.obj",
           "keenan-crane/blub/blub_textured.obj",
           "gltf-sample-assets/Duck/Duck.glb",
           "gltf-sample-assets/CesiumMan/CesiumMan.glb",
           "gltf-sample-assets/Fox/Fox.glb",
-          "sweethome3d/horse/horse.obj",
-          "sweethome3d/doll/doll.obj",
           "sweethome3d/dafTruck/dafTruck.obj",
           "sweethome3d/bulldog/bulldog.obj",
           "sweethome3d/boyStanding/boyStanding.obj",
           "sweethome3d/teddyBear/teddyBear.obj",
-          "sweethome3d/hamburger/hamburger.obj",
-          "gltf-sample-assets/GlassVaseFlowers/GlassVaseFlowers.glb"};
+          "gltf-sample-assets/GlassVaseFlowers/GlassVaseFlowers.glb",
+          "derived/ToyCar_32868.glb"};
 }
 
 TEST(SimplifyTest, SharedMeshesReachTheTargetWithinOnePercentOrSayWhy) {
-  for (const std::string& rel : shared_meshes()) {
-    const TexturedMesh in = load_mesh(test::shared_mesh(rel));
+  for (const std::string& rel : corpus_meshes()) {
+    const TexturedMesh in = load_mesh(test::corpus_mesh(rel));
     SimplifyOptions opt;
     opt.target_ratio = 0.25;
     const SimplifyResult r = simplify(in, opt);
@@ -426,7 +425,7 @@ TEST(SimplifyTest, SharedMeshesReachTheTargetWithinOnePercentOrSayWhy) {
     }
   }
   // A closed manifold with one chart seam network reaches the target exactly.
-  const SimplifyResult spot = simplify(load_mesh(test::shared_mesh(shared_meshes()[0])), [] {
+  const SimplifyResult spot = simplify(load_mesh(test::corpus_mesh(corpus_meshes()[0])), [] {
     SimplifyOptions o;
     o.target_faces = 1000;
     return o;
@@ -435,8 +434,8 @@ TEST(SimplifyTest, SharedMeshesReachTheTargetWithinOnePercentOrSayWhy) {
 }
 
 TEST(SimplifyTest, NoFlippedOrDegenerateFacesOnSharedMeshes) {
-  for (const std::string& rel : shared_meshes()) {
-    const TexturedMesh in = load_mesh(test::shared_mesh(rel));
+  for (const std::string& rel : corpus_meshes()) {
+    const TexturedMesh in = load_mesh(test::corpus_mesh(rel));
     SimplifyOptions opt;
     opt.target_ratio = 0.2;
     const SimplifyResult r = simplify(in, opt);
@@ -474,7 +473,7 @@ std::vector<float> blob(const TexturedMesh& m, const Eigen::Vector3d& c, double 
 }
 
 TEST(SimplifySaliency, WeightingLowersTheErrorWhereSaliencyIsHigh) {
-  const TexturedMesh in = load_mesh(test::shared_mesh("keenan-crane/spot/spot_textured.obj"));
+  const TexturedMesh in = load_mesh(test::corpus_mesh("keenan-crane/spot/spot_textured.obj"));
   const auto box = bounding_box(in);
   const double diag = (box.second - box.first).norm();
   // Around the head (spot's +z extreme).
@@ -501,7 +500,7 @@ TEST(SimplifySaliency, WeightingLowersTheErrorWhereSaliencyIsHigh) {
 }
 
 TEST(SimplifySaliency, HausdorffGuardBoundsTheUnweightedCostByThePlainRun) {
-  const TexturedMesh in = load_mesh(test::shared_mesh("keenan-crane/spot/spot_textured.obj"));
+  const TexturedMesh in = load_mesh(test::corpus_mesh("keenan-crane/spot/spot_textured.obj"));
   const auto box = bounding_box(in);
   Eigen::Vector3d head = 0.5 * (box.first + box.second);
   head.z() = box.second.z();

@@ -12,23 +12,60 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <sstream>
+
+#include <gtest/gtest.h>
+#include <zlib.h>
 
 namespace fs = std::filesystem;
 
 namespace texsal::test {
 
-std::string shared_data() {
-  if (const char* env = std::getenv("TEXSAL_SHARED_DATA"); env && *env) return env;
-  return TEXSAL_SHARED_DATA_DEFAULT;
+std::string corpus_dir() {
+  return TEXSAL_CORPUS_DIR;
 }
 
-std::string shared_mesh(const std::string& rel) {
-  return shared_data() + "/meshes/" + rel;
+std::string corpus_mesh(const std::string& rel) {
+  return corpus_dir() + "/meshes/" + rel;
+}
+
+std::string reference_file(const std::string& rel) {
+  return corpus_dir() + "/reference/spot/" + rel;
+}
+
+std::string reference_inputs() {
+  static std::mutex mutex;
+  static std::string dir;
+  const std::lock_guard<std::mutex> lock(mutex);
+  if (!dir.empty()) return dir;
+  const std::string out = temp_dir("reference_inputs");
+  for (const char* name : {"centers", "normals", "corners", "neighbors", "ring_1", "ring_2",
+                           "ring_3", "uv_grid", "texture"}) {
+    const std::string gz = reference_file(std::string("inputs/") + name + ".npy.gz");
+    gzFile in = gzopen(gz.c_str(), "rb");
+    if (!in) {
+      ADD_FAILURE() << gz << ": missing; the conformance vectors belong to the repository";
+      return "";
+    }
+    std::string bytes;
+    char buf[1 << 16];
+    int n = 0;
+    while ((n = gzread(in, buf, sizeof buf)) > 0) bytes.append(buf, static_cast<size_t>(n));
+    const bool ok = n == 0 && gzeof(in);
+    gzclose(in);
+    if (!ok || bytes.empty()) {
+      ADD_FAILURE() << gz << ": not a complete gzip stream";
+      return "";
+    }
+    write_text(out + "/" + name + ".npy", bytes);
+  }
+  dir = out;
+  return dir;
 }
 
 std::vector<ManifestMesh> manifest_meshes() {
-  std::ifstream in(shared_data() + "/meshes/MANIFEST.txt");
+  std::ifstream in(corpus_dir() + "/MANIFEST.txt");
   std::vector<ManifestMesh> out;
   std::string line;
   while (std::getline(in, line)) {
@@ -45,7 +82,8 @@ std::vector<ManifestMesh> manifest_meshes() {
     std::string ext = dot == std::string::npos ? "" : cols[0].substr(dot);
     for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     if (ext != ".obj" && ext != ".gltf" && ext != ".glb") continue;
-    ManifestMesh m{cols[0], std::stol(cols[3])};
+    if (cols[0].rfind("meshes/", 0) != 0) continue;
+    ManifestMesh m{cols[0].substr(7), std::stol(cols[3])};
     const size_t inst = cols[6].find("inst_tris=");
     if (inst != std::string::npos) m.faces = std::stol(cols[6].substr(inst + 10));
     out.push_back(m);

@@ -1,4 +1,4 @@
-// Shared test helpers: tiny procedural meshes (pmp tests/helpers.h style), the shared data folder,
+// Test helpers: tiny procedural meshes (pmp tests/helpers.h style), the test corpus (tests/data),
 // temporary folders, and running the texsal binary.
 #pragma once
 
@@ -9,11 +9,30 @@
 
 namespace texsal::test {
 
-/// ../shared/data (env TEXSAL_SHARED_DATA overrides the configure-time default).
-std::string shared_data();
-/// shared_data() + "/meshes/" + rel.
-std::string shared_mesh(const std::string& rel);
-/// A mesh row of ../shared/data/meshes/MANIFEST.txt: its path under meshes/ and its triangle count.
+/// The test corpus, tests/data of the source tree: real meshes by outside artists under meshes/,
+/// the published network's conformance vectors under reference/, every file listed with its
+/// source and license in tests/data/MANIFEST.txt. Nothing outside the repository is read.
+std::string corpus_dir();
+/// corpus_dir() + "/meshes/" + rel.
+std::string corpus_mesh(const std::string& rel);
+/// corpus_dir() + "/reference/spot/" + rel: the conformance vectors of Spot (weights.pt,
+/// expected_saliency.csv, info.json).
+std::string reference_file(const std::string& rel);
+/// A folder holding the reference network inputs of Spot as plain .npy files (centers, normals,
+/// corners, neighbors, ring_1..3, uv_grid, texture), decompressed once per test process from the
+/// corpus's .npy.gz files. Fails the calling test (and returns "") if one is missing or broken.
+std::string reference_inputs();
+// Transitional aliases of corpus_dir() / corpus_mesh() (removed once no test uses them).
+inline std::string shared_data() {
+  return corpus_dir();
+}
+inline std::string shared_mesh(const std::string& rel) {
+  return corpus_mesh(rel);
+}
+/// The published network's conformance contract, as README.md and docs/reference-network.md state
+/// it: texsal's outputs equal the reference outputs within this max abs difference.
+inline constexpr double kConformanceTolerance = 1e-3;
+/// A mesh row of tests/data/MANIFEST.txt: its path under meshes/ and its triangle count.
 /// glTF rows give the per-mesh count in the triangle column and the count with instances expanded
 /// as "inst_tris=N" in the details; `faces` is the expanded one (texsal expands instances).
 struct ManifestMesh {

@@ -11,7 +11,7 @@ namespace texsal {
 namespace {
 
 TEST(NetworkInputs, SpotMatchesPublishedPreprocessing) {
-  const TexturedMesh mesh = load_mesh(test::shared_mesh("keenan-crane/spot/spot_textured.obj"));
+  const TexturedMesh mesh = load_mesh(test::corpus_mesh("keenan-crane/spot/spot_textured.obj"));
   const Topology topo = build_topology(mesh);
   const NetworkInputs in = prepare_network_inputs(mesh, topo);
   EXPECT_EQ(in.num_faces, 5856);
@@ -19,7 +19,7 @@ TEST(NetworkInputs, SpotMatchesPublishedPreprocessing) {
   EXPECT_EQ(in.texture_width, 1024);
   const std::string dir = test::temp_dir("spot-inputs");
   write_network_inputs(in, dir);
-  test::expect_matches_reference(dir, test::shared_data() + "/reference/spot/inputs", 1e-5);
+  test::expect_matches_reference(dir, test::reference_inputs(), 1e-5);
 }
 
 TEST(NetworkInputs, TextureIsFlippedAndResized) {
