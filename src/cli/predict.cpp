@@ -1,5 +1,5 @@
 // texsal predict MESH... [--weights W.pt] [-o OUT] [--export OUT.glb] [--device cpu|cuda]
-// Per-face saliency of one or more meshes, one CSV per mesh (DESIGN.md's per-face format).
+// Per-face saliency of one or more meshes, one CSV per mesh (docs/formats.md's per-face format).
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -122,8 +122,9 @@ void run_predict(const PredictArgs& a) {
   }
   if (a.weights.empty()) {
     throw InvalidInputError(
-        "predict: --method network needs --weights W.pt (a checkpoint of the published network, "
-        "e.g. ../shared/data/reference/spot/weights.pt); without weights use --method classical");
+        "predict: --method network needs --weights W.pt (a checkpoint of the published network: "
+        "the published training script's, or texsal train's RUNDIR/best.pt); without weights use "
+        "--method classical");
   }
 #ifndef TEXSAL_WITH_TORCH
   run_network_binary("predict");

@@ -1,5 +1,5 @@
 // texsal prepare MESH -o DIR: the published network's inputs as .npy files
-// (names and shapes of ../shared/data/reference/spot/inputs/), for Python users and for checking.
+// (names and shapes of tests/data/reference/spot/inputs/), for Python users and for checking.
 #include <cstdio>
 #include <string>
 

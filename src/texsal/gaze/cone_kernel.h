@@ -1,4 +1,4 @@
-// The cone-based Gaussian kernel (DESIGN.md defaults): a fixation sample with eye e and gaze
+// The cone-based Gaussian kernel (docs/design.md "Defaults"): a fixation sample with eye e and gaze
 // direction g gives face f the weight dt * exp(-theta^2 / (2 sigma^2)), theta the angle at e
 // between g and the ray to f's centre c_f, if theta <= cutoff_sigmas * sigma, f is front-facing
 // (n_f . (e - c_f) > 0) and the segment e -> c_f is not blocked by other geometry.

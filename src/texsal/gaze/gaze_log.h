@@ -1,4 +1,4 @@
-// Gaze logs (DESIGN.md "Formats"): one CSV per participant and stimulus, header row required,
+// Gaze logs (docs/formats.md): one CSV per participant and stimulus, header row required,
 // columns found by name (any order; extra columns ignored), world frame, metres and seconds.
 //
 //   time_s, gaze_origin_x, gaze_origin_y, gaze_origin_z, gaze_dir_x, gaze_dir_y, gaze_dir_z,

@@ -1,4 +1,4 @@
-// Velocity-threshold fixation filter (Tobii Pro I-VT, Olsen 2012) with DESIGN.md's defaults.
+// Velocity-threshold fixation filter (Tobii Pro I-VT, Olsen 2012) with docs/design.md's defaults.
 //
 // Steps, in order: gap fill (invalid runs spanning <= gap_fill_max_s are interpolated), velocity
 // (the angle between the world-space gaze directions at the two ends of a window of

@@ -36,7 +36,7 @@ double read_number(const nlohmann::json& obj, const std::string& key, const std:
   if (!obj.contains(key)) {
     if (required) {
       throw InvalidInputError(file + ": missing \"" + key +
-                              "\"; see DESIGN.md Formats for the stimulus keys");
+                              "\"; see docs/formats.md for the stimulus keys");
     }
     return fallback;
   }
@@ -58,7 +58,7 @@ Stimulus read_stimulus(const std::string& path) {
     j = nlohmann::json::parse(ss.str());
   } catch (const nlohmann::json::parse_error& e) {
     throw InvalidInputError(path + ": not valid JSON (byte " + std::to_string(e.byte) +
-                            "); the stimulus is a JSON object, see DESIGN.md Formats");
+                            "); the stimulus is a JSON object, see docs/formats.md");
   }
   if (!j.is_object()) throw InvalidInputError(path + ": the stimulus must be a JSON object");
   Stimulus s;

@@ -1,4 +1,4 @@
-// The stimulus file (DESIGN.md "Formats") and the pose of the mesh over time.
+// The stimulus file (docs/formats.md) and the pose of the mesh over time.
 //
 //   { "mesh": "Apple.obj", "center": [0, 1.3, 0], "radius_m": 0.35,
 //     "rotation": { "axis": [0, 1, 0], "deg_per_s": -15.0, "start_deg": 0.0, "start_time_s": 0.0 }

@@ -1,5 +1,5 @@
 // Outputs are written to a temporary file beside the target and renamed into place, so a failed
-// run leaves no half-written result and never replaces a good one (STYLE.md "Errors").
+// run leaves no half-written result and never replaces a good one (docs/design.md "Conventions").
 #pragma once
 
 #include <cstdint>

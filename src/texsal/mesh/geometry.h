@@ -9,8 +9,8 @@
 
 namespace texsal {
 
-/// The published normalisation (REFERENCE_MODEL.md 3.2): centre of the axis-aligned bounding box to
-/// the origin, then scale so the farthest vertex has radius 1. p' = (p - center) * scale.
+/// The published normalisation (docs/reference-network.md 3.2): centre of the axis-aligned bounding
+/// box to the origin, then scale so the farthest vertex has radius 1. p' = (p - center) * scale.
 /// Every vertex counts, referenced or not (pytorch3d keeps unreferenced OBJ vertices).
 struct Normalization {
   Eigen::Vector3d center = Eigen::Vector3d::Zero();

@@ -1,5 +1,5 @@
 // NumPy .npy files (format 1.0, little endian, C order): the exchange format of the network inputs
-// (`texsal prepare`), matching ../shared/data/reference/spot/inputs/.
+// (`texsal prepare`), matching tests/data/reference/spot/inputs/.
 #pragma once
 
 #include <cstdint>

@@ -3,7 +3,7 @@
 // Flat, contiguous, row-major arrays indexed by int32 (pmp / geometry-central style), so that a
 // tensor can wrap them (torch::from_blob) and Embree can share them. UVs are per corner: each face
 // corner has its own index into `uvs`, so UV seams survive load, simplify and save.
-// Face order is the file's order (DESIGN.md): OBJ faces in file order with polygons
+// Face order is the file's order (docs/design.md): OBJ faces in file order with polygons
 // fan-triangulated (v0, vi, vi+1); glTF primitives in node-traversal order.
 #pragma once
 

@@ -1,6 +1,6 @@
 // Face connectivity on welded positions: edge neighbours, boundary and non-manifold edges,
 // connected components, and the 1/2/3-ring arrays of the published network
-// (../shared/REFERENCE_MODEL.md sections 3.4 and 3.5). O(#V + #F): a hash grid for welding, a
+// (docs/reference-network.md sections 3.4 and 3.5). O(#V + #F): a hash grid for welding, a
 // counting sort for the edge table (no O(#F^2) step anywhere).
 #pragma once
 
@@ -54,8 +54,8 @@ struct Topology {
 /// weld_positions throws.
 Topology build_topology(const TexturedMesh& mesh, const WeldOptions& weld = {});
 
-/// The ring arrays (REFERENCE_MODEL.md 3.5), as multisets of endpoints of non-backtracking walks of
-/// length 1, 2, 3 in the dual graph whose edges are the manifold edges.
+/// The ring arrays (docs/reference-network.md 3.5), as multisets of endpoints of non-backtracking
+/// walks of length 1, 2, 3 in the dual graph whose edges are the manifold edges.
 ///
 /// Non-backtracking is defined by the edge a walk came through, not by face identity: at each face
 /// the walk continues through the two other slots. Each row is the walk tree flattened: entry

@@ -84,7 +84,7 @@ std::vector<FoldedConv> fold_sequential(const torch::nn::Sequential& seq,
 
 // oneDNN's convolution, called directly. at::conv1d / conv2d hand 1x1 convolutions to a
 // BLAS-based kernel when torch runs one thread (ATen's heuristic), and this machine's BLAS is the
-// reference one (DESIGN.md): 4 instead of 103 GFLOP/s at 1792 -> 1024 channels on one thread.
+// reference one (docs/design.md): 4 instead of 103 GFLOP/s at 1792 -> 1024 channels on one thread.
 torch::Tensor dnn_conv2d(const torch::Tensor& x, const torch::Tensor& w, const torch::Tensor& b,
                          int64_t pad_h, int64_t pad_w) {
   const c10::optional<torch::Tensor> bias =
@@ -152,10 +152,10 @@ torch::Tensor mlp(torch::Tensor x, const std::vector<FoldedConv>& layers) {
   return x;
 }
 
-// CurveDescriptor (REFERENCE_MODEL 1.3C) for one ring: the largest cosine between each of the M
-// unit directions and the unit normals of the ring's faces and the face itself, then the folded
-// BatchNorm and ReLU. [F,M]. A loop rather than matmul: this LibTorch's matmul runs on reference
-// BLAS (DESIGN.md), which made these 0.16 GMAC cost about 0.1 s at 32,868 faces.
+// CurveDescriptor (docs/reference-network.md 1.3C) for one ring: the largest cosine between each of
+// the M unit directions and the unit normals of the ring's faces and the face itself, then the
+// folded BatchNorm and ReLU. [F,M]. A loop rather than matmul: this LibTorch's matmul runs on
+// reference BLAS (docs/design.md), which made these 0.16 GMAC cost about 0.1 s at 32,868 faces.
 torch::Tensor curve_features(const torch::Tensor& unit_normals /*[1,F,3]*/,
                              const torch::Tensor& ring /*[1,F,K] i64*/, const CurveBasis& c) {
   const int64_t f = unit_normals.size(1), kk = ring.size(2), m = c.directions.size(1);
@@ -398,7 +398,8 @@ torch::Tensor FastNet::texture_features(const torch::Tensor& texture, const torc
     hwc.narrow(0, a, b - a).copy_(band[0].permute({1, 2, 0}));
   }
   if (tm) tm->texture_conv = lap(clock);
-  constexpr int kC = 16, kS = 8;  // only samples i, j < 8 reach the output (REFERENCE_MODEL 1.3E)
+  constexpr int kC = 16,
+                kS = 8;  // only samples i, j < 8 reach the output (docs/reference-network.md 1.3E)
   const float* lat = hwc.data_ptr<float>();
   const torch::Tensor grid_c = uv_grid.contiguous();
   const float* grid = grid_c.data_ptr<float>();
@@ -508,9 +509,10 @@ void FastNet::mesh_conv_block(const MeshConv& mc, const torch::Tensor& s, const 
   const int64_t n = hi - lo, f = st.size(2), ch = st.size(1);
   *s_out = conv1d_relu(torch::cat({s.narrow(2, lo, n), st.narrow(2, lo, n), x.narrow(2, lo, n)}, 1),
                        mc.combination);
-  // cat[st, sum, dif, div] of the three edge neighbours n0, n1, n2 (REFERENCE_MODEL 1.3F):
-  // sum = n0 + n1 + n2, dif = |n2 - n1| + 2 |n1 - n0| (the published duplicated term),
-  // div = |n0 - st| + |n1 - st| + |n2 - st|; one pass, each channel's row read in place.
+  // cat[st, sum, dif, div] of the three edge neighbours n0, n1, n2
+  // (docs/reference-network.md 1.3F): sum = n0 + n1 + n2, dif = |n2 - n1| + 2 |n1 - n0| (the
+  // published duplicated term), div = |n0 - st| + |n1 - st| + |n2 - st|; one pass, each channel's
+  // row read in place.
   torch::Tensor agg_in = torch::empty({1, 4 * ch, n}, st.options());
   const float* src = st.data_ptr<float>();
   float* dst = agg_in.data_ptr<float>();

@@ -1,6 +1,6 @@
 // The published TexMeshSaliency network (kaviezhang/TexMeshSaliency a4db2b2, `MeshTextureNet`), as
 // LibTorch modules with the published state_dict's parameter names (without DataParallel's
-// `module.` prefix), so checkpoints move both ways. ../shared/REFERENCE_MODEL.md section 1 is the
+// `module.` prefix), so checkpoints move both ways. docs/reference-network.md section 1 is the
 // specification; its oddities are reproduced on purpose: the duplicated |n1-n0| term in the
 // aggregation, padding=1 on the 1x1 texture conv, k=5/3/3 convolutions along the face axis in the
 // head, FPR's shared rotate_mlp called three times.

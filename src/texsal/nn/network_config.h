@@ -1,6 +1,6 @@
 // The network's architecture switches: the published configuration by default, the paper's input
-// stages and ablations (REFERENCE_MODEL.md section 7), and width/depth multipliers for small CPU
-// runs. Torch-free: the trainer's and the predictor's interfaces, and the checkpoint's
+// stages and ablations (docs/reference-network.md section 7), and width/depth multipliers for small
+// CPU runs. Torch-free: the trainer's and the predictor's interfaces, and the checkpoint's
 // "texsal.json" record, carry it.
 #pragma once
 

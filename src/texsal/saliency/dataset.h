@@ -1,4 +1,5 @@
-// The published dataset layout (DESIGN.md "Dataset", REFERENCE_MODEL.md section 6), read as is:
+// The published dataset layout (docs/formats.md "Dataset", docs/reference-network.md section 6),
+// read as is:
 //
 //   ROOT/MeshFile/<condition>/<folder>/<name>.obj   (+ .mtl + image; .gltf / .glb also accepted)
 //   ROOT/SaliencyMap/<target condition>/<name>.csv  (#F lines, face_values.h)

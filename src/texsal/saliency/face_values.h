@@ -1,5 +1,5 @@
 // Per-face value files: one value per line, no header, exactly #F lines, in the mesh's face order
-// (DESIGN.md; the published dataset's SaliencyMap/<condition>/<name>.csv format).
+// (docs/design.md; the published dataset's SaliencyMap/<condition>/<name>.csv format).
 #pragma once
 
 #include <string>

@@ -1,4 +1,4 @@
-// Saliency metrics for one mesh (../shared/REFERENCE_MODEL.md section 5), with the published
+// Saliency metrics for one mesh (docs/reference-network.md section 5), with the published
 // code's pitfalls handled: where the formula is 0/0 or an empty mean (a constant map, no
 // fixations) the result is a documented value with `defined = false` and a warning, never NaN.
 //

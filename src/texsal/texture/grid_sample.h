@@ -1,7 +1,7 @@
 // The texels and weights of one lookup of torch's grid_sample with align_corners=True and zero
-// padding, the convention of the published network's patch sampling (REFERENCE_MODEL.md 1.3E).
-// Shared by the per-face colours of the network inputs and the nn module's CPU patch samplers,
-// so all of them read a map exactly as grid_sample does.
+// padding, the convention of the published network's patch sampling
+// (docs/reference-network.md 1.3E). Shared by the per-face colours of the network inputs and the nn
+// module's CPU patch samplers, so all of them read a map exactly as grid_sample does.
 #pragma once
 
 #include <cmath>

@@ -1,6 +1,6 @@
-// The published network's preprocessed inputs (REFERENCE_MODEL.md sections 3.1-3.6), computed in
-// C++ in O(#F), and their .npy export with the names and shapes of
-// ../shared/data/reference/spot/inputs/.
+// The published network's preprocessed inputs (docs/reference-network.md sections 3.1-3.6),
+// computed in C++ in O(#F), and their .npy export with the names and shapes of
+// tests/data/reference/spot/inputs/.
 #pragma once
 
 #include <cstdint>
@@ -22,7 +22,8 @@ struct NetworkInputOptions {
   /// Throw on zero-area faces (their normal is undefined). false: zero normal, as the published
   /// code.
   bool reject_degenerate = true;
-  /// The UV grid's square expansion (REFERENCE_MODEL.md 7 "Grid expand"); false for the ablation.
+  /// The UV grid's square expansion (docs/reference-network.md 7 "Grid expand"); false for the
+  /// ablation.
   bool grid_expand = true;
 };
 

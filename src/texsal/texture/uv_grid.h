@@ -1,5 +1,5 @@
-// The per-face 9x9 UV sampling grid of the published network (REFERENCE_MODEL.md 3.6) and texture
-// colour statistics over it.
+// The per-face 9x9 UV sampling grid of the published network (docs/reference-network.md 3.6) and
+// texture colour statistics over it.
 #pragma once
 
 #include <cstdint>
