@@ -30,9 +30,9 @@ foreach(module ${_cli_modules})
 endforeach()
 texsal_warnings(texsal_cli_common)
 
-# glibc malloc costs 5-10x in page faults on LibTorch's large tensors (DESIGN.md): link tcmalloc
-# in a LibTorch build (not in the sanitizer build, which has none: ASan needs its own allocator).
-if(TEXSAL_WITH_TORCH)
+# glibc malloc costs 5-10x in page faults on LibTorch's large tensors (docs/design.md): link
+# tcmalloc in a LibTorch build, but not in the sanitizer build: ASan brings its own allocator.
+if(TEXSAL_WITH_TORCH AND NOT TEXSAL_SANITIZE)
   find_library(TEXSAL_TCMALLOC NAMES tcmalloc_minimal libtcmalloc_minimal.so.4)
   if(NOT TEXSAL_TCMALLOC)
     message(WARNING "tcmalloc not found (Debian libtcmalloc-minimal4): inference will be slower")
