@@ -39,7 +39,8 @@ if(TEXSAL_WITH_TORCH)
 endif()
 set(TEXSAL_SKIP_MODULES "" CACHE STRING "Module folders not to build (a developer's partial build)")
 
-# Module graph (docs/design.md): mesh <- texture <- raycast <- gaze / saliency / simplify <- nn <- cli.
+# Module graph (docs/design.md): mesh <- texture <- raycast <- gaze / saliency / simplify <- nn <- cli,
+# with the header-only util (a thread helper) below them all.
 # Every module folder with a CMakeLists.txt is built (nn only with TEXSAL_WITH_TORCH).
 set(TEXSAL_MODULES util mesh texture raycast gaze saliency simplify render)
 set(TEXSAL_BUILT_MODULES)
