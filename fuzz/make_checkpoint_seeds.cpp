@@ -76,6 +76,46 @@ void patch_pickle(std::string& zip, const std::string& from, const std::string& 
     for (int k = 0; k < 4; ++k) zip[off + k] = static_cast<char>((crc >> (8 * k)) & 0xff);
 }
 
+std::string le(uint64_t v, int bytes) {
+  std::string s;
+  for (int k = 0; k < bytes; ++k) s.push_back(static_cast<char>((v >> (8 * k)) & 0xff));
+  return s;
+}
+
+// The writer's archive in zip64 form, as a writer of archives over 4 GB puts it: every
+// directory entry's sizes and offset 0xffffffff with the values in a zip64 extra field, and a
+// zip64 end of directory record and locator before the end of directory record.
+std::string to_zip64(const std::string& zip) {
+  auto rd = [&](size_t at, int n) {
+    uint64_t v = 0;
+    for (int k = n; k-- > 0;) v = (v << 8) | static_cast<unsigned char>(zip[at + k]);
+    return v;
+  };
+  const size_t eocd = zip.size() - 22, count = rd(eocd + 10, 2), cd = rd(eocd + 16, 4);
+  std::string out = zip.substr(0, cd), dir;
+  for (size_t e = 0, p = cd; e < count; ++e) {
+    const size_t name_len = rd(p + 28, 2), extra_len = rd(p + 30, 2), comment_len = rd(p + 32, 2);
+    std::string entry = zip.substr(p, 46 + name_len);
+    const uint64_t csize = rd(p + 20, 4), usize = rd(p + 24, 4), local = rd(p + 42, 4);
+    entry.replace(20, 4, le(0xffffffffu, 4));
+    entry.replace(24, 4, le(0xffffffffu, 4));
+    entry.replace(42, 4, le(0xffffffffu, 4));
+    entry.replace(30, 2, le(28, 2));
+    entry += le(1, 2) + le(24, 2) + le(usize, 8) + le(csize, 8) + le(local, 8);
+    dir += entry;
+    p += 46 + name_len + extra_len + comment_len;
+  }
+  const size_t cd64 = out.size();
+  out += dir;
+  const size_t z64 = out.size();
+  out += le(0x06064b50, 4) + le(44, 8) + le(45, 2) + le(45, 2) + le(0, 4) + le(0, 4) +
+         le(count, 8) + le(count, 8) + le(dir.size(), 8) + le(cd64, 8);
+  out += le(0x07064b50, 4) + le(0, 4) + le(z64, 8) + le(1, 4);
+  out += le(0x06054b50, 4) + le(0, 4) + le(0xffff, 2) + le(0xffff, 2) + le(0xffffffffu, 4) +
+         le(0xffffffffu, 4) + le(0, 2);
+  return out;
+}
+
 std::string j(int32_t v) {
   std::string s = "J";
   for (int k = 0; k < 4; ++k)
@@ -124,6 +164,15 @@ int main(int argc, char** argv) {
     d.tensors.push_back(tensor("module.fc.weight", TensorDType::kFloat32, {2, 2}));
     d.extra_records["texsal.json"] = R"({"stage": "texture", "imagenet_normalize": false})";
     texsal::write_torch_state_dict(dir + "/extra_record.pt", d);
+  }
+  {  // The same module in zip64 form.
+    StateDict d;
+    d.tensors.push_back(tensor("module.conv.weight", TensorDType::kFloat32, {2, 3}));
+    const std::string path = dir + "/zip64.pt";
+    texsal::write_torch_state_dict(path, d);
+    const std::vector<uint8_t> b = texsal::read_file_bytes(path);
+    const std::string zip = to_zip64(std::string(b.begin(), b.end()));
+    texsal::write_file_atomic(path, zip.data(), zip.size());
   }
   return 0;
 }

@@ -337,7 +337,8 @@ TEST(CheckpointReader, TheWellFormedBaseReadsWithItsValues) {
 }
 
 TEST(CheckpointReader, TheFuzzSeedsAreValidCheckpoints) {
-  // fuzz/seeds/checkpoint, written by fuzz/make_checkpoint_seeds.cpp with texsal's writer.
+  // fuzz/seeds/checkpoint, written by fuzz/make_checkpoint_seeds.cpp with texsal's writer (and
+  // checked by Python's zipfile and pickletools).
   const std::string dir = std::string(TEXSAL_SOURCE_DIR) + "/fuzz/seeds/checkpoint/";
   const StateDict m = read_torch_state_dict(dir + "module_prefix.pt");
   ASSERT_EQ(m.tensors.size(), 3u);
@@ -353,6 +354,10 @@ TEST(CheckpointReader, TheFuzzSeedsAreValidCheckpoints) {
   EXPECT_FALSE(t.tensors[0].is_contiguous());
   EXPECT_EQ(t.tensors[0].to_float(), (std::vector<float>{-2, -0.5f, -1.5f, 0, -1, 0.5f}));
   EXPECT_EQ(read_torch_state_dict(dir + "extra_record.pt").extra_records.count("texsal.json"), 1u);
+  // zip64 form: sizes and offsets from the zip64 extra fields and end of directory record.
+  const StateDict z = read_torch_state_dict(dir + "zip64.pt");
+  ASSERT_EQ(z.tensors.size(), 1u);
+  EXPECT_EQ(z.tensors[0].to_float(), (std::vector<float>{-1, -0.75f, -0.5f, -0.25f, 0, 0.25f}));
 }
 
 TEST(CheckpointReader, EveryMalformedFileThrowsOneLineNamingFileAndProblem) {
