@@ -22,13 +22,6 @@ std::string reference_file(const std::string& rel);
 /// corners, neighbors, ring_1..3, uv_grid, texture), decompressed once per test process from the
 /// corpus's .npy.gz files. Fails the calling test (and returns "") if one is missing or broken.
 std::string reference_inputs();
-// Transitional aliases of corpus_dir() / corpus_mesh() (removed once no test uses them).
-inline std::string shared_data() {
-  return corpus_dir();
-}
-inline std::string shared_mesh(const std::string& rel) {
-  return corpus_mesh(rel);
-}
 /// The published network's conformance contract, as README.md and docs/reference-network.md state
 /// it: texsal's outputs equal the reference outputs within this max abs difference.
 inline constexpr double kConformanceTolerance = 1e-3;
