@@ -336,6 +336,24 @@ TEST(CheckpointReader, TheWellFormedBaseReadsWithItsValues) {
   EXPECT_TRUE(read(checkpoint(empty)).tensors[0].to_float().empty());
 }
 
+TEST(CheckpointReader, ATrainingCheckpointYieldsItsNestedStateDict) {
+  // {"epoch": 3, "state_dict": OrderedDict{...}}: the state dict inside is the one read.
+  const std::string pkl = state_dict_pkl({});
+  const std::string inner = pkl.substr(2, pkl.size() - 3);  // without PROTO and STOP
+  const StateDict d = read(checkpoint_with_pkl(std::string("\x80\x02}(", 4) + X("epoch") + J(3) +
+                                               X("state_dict") + inner + "u."));
+  ASSERT_EQ(d.tensors.size(), 1u);
+  EXPECT_EQ(d.tensors[0].name, "module.w");
+  EXPECT_EQ(d.tensors[0].to_float()[4], 4.f);
+}
+
+TEST(CheckpointReader, APickleOfMillionsOfObjectsIsRefused) {
+  // 2^20 + 1 Nones: more objects than any state dict, refused before memory runs out.
+  const std::string pkl = "\x80\x02" + std::string((1 << 20) + 1, 'N') + ".";
+  EXPECT_NE(read_error(checkpoint_with_pkl(pkl)).find("data.pkl creates more than 1048576 objects"),
+            std::string::npos);
+}
+
 TEST(CheckpointReader, TheFuzzSeedsAreValidCheckpoints) {
   // fuzz/seeds/checkpoint, written by fuzz/make_checkpoint_seeds.cpp with texsal's writer (and
   // checked by Python's zipfile and pickletools).
