@@ -16,6 +16,7 @@
 
 #include "support/test_helpers.h"
 #include "texsal/mesh/error.h"
+#include "texsal/nn/network_config.h"
 
 namespace texsal {
 namespace {
@@ -462,6 +463,25 @@ TEST(CheckpointReader, PredictRefusesEachMalformedFileWithOneLineAndExitCode1) {
     EXPECT_FALSE(test::file_exists(out)) << b.name;
   }
   EXPECT_EQ(ran, static_cast<int>(picked.size()));
+}
+
+TEST(CheckpointReader, TheNetworkRecordOfACheckpointIsBoundedBeforeANetworkIsBuilt) {
+  // texsal.json comes from the same untrusted file: sizes that would allocate gigabytes, or
+  // values of the wrong type, are refused with one line naming the record.
+  const std::string ctx = "w.pt: texsal.json";
+  EXPECT_EQ(nn::NetworkConfig::from_json(R"({"num_kernel": 64})", ctx).num_kernel, 64);
+  for (const char* bad : {R"({"num_kernel": 2000000000})", R"({"num_kernel": 0})",
+                          R"({"width": 1e9})", R"({"depth": 100})", R"({"depth": "x"})",
+                          R"({"stage": "colour"})", R"([1, 2])", R"({"bogus": 1})"}) {
+    try {
+      nn::NetworkConfig::from_json(bad, ctx);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const InvalidInputError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(what.rfind(ctx, 0), 0u) << what;
+      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    }
+  }
 }
 
 }  // namespace

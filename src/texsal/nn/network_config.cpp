@@ -31,7 +31,11 @@ void NetworkConfig::validate() const {
   if (depth < 1 || depth > 4) {
     throw InvalidInputError("depth " + std::to_string(depth) + ": use 1 to 4 mesh convolutions");
   }
-  if (num_kernel < 1) throw InvalidInputError("num_kernel must be at least 1");
+  // Bounded above too: a checkpoint's texsal.json is untrusted, and a crafted count would ask for
+  // gigabytes before the weights' shapes are compared (the published network has 64).
+  if (num_kernel < 1 || num_kernel > 4096) {
+    throw InvalidInputError("num_kernel " + std::to_string(num_kernel) + ": use 1 to 4096");
+  }
 }
 
 std::string NetworkConfig::describe() const {
