@@ -617,21 +617,26 @@ void run_table(const TableArgs& a) {
     for (const std::string& w : incomplete) warn(a, w + "; left out (--skip-incomplete)");
   }
   if (runs.empty()) throw InvalidInputError("table: no finished run among the folders given");
-  // A fair comparison tests every run on the same meshes.
-  for (const Run& r : runs) {
-    std::vector<std::string> x = r.mesh_names, y = runs.front().mesh_names;
-    std::sort(x.begin(), x.end());
-    std::sort(y.begin(), y.end());
-    if (x != y) {
-      warn(a, r.dir + " and " + runs.front().dir + " were tested on different meshes (" +
-                  std::to_string(r.mesh_names.size()) + " and " +
-                  std::to_string(runs.front().mesh_names.size()) +
-                  "); the table compares them as "
-                  "they are");
+  const Table t = build_table(runs, a);
+  // A fair comparison tests every run of the table on the same meshes.
+  std::vector<const Run*> in_table;
+  for (const std::string& model : t.models)
+    for (const Run* r : t.cells.at(model))
+      if (r != nullptr) in_table.push_back(r);
+  auto sorted_names = [](const Run* r) {
+    std::vector<std::string> names = r->mesh_names;
+    std::sort(names.begin(), names.end());
+    return names;
+  };
+  for (const Run* r : in_table) {
+    if (sorted_names(r) != sorted_names(in_table.front())) {
+      warn(a, in_table.front()->dir + " and " + r->dir + " were tested on different meshes (" +
+                  std::to_string(in_table.front()->mesh_names.size()) + " and " +
+                  std::to_string(r->mesh_names.size()) +
+                  "); the table compares their means as they are");
       break;
     }
   }
-  const Table t = build_table(runs, a);
   const std::string md = markdown(t);
   nlohmann::json j = table_json(t);
   const std::string base = output_base(a.output);

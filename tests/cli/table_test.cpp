@@ -398,6 +398,41 @@ TEST(TableCli, FigureHasOneColumnPerModelAndColumnsDifferWhereTheMapsDiffer) {
   EXPECT_FALSE(test::file_exists(fx.dir + "/y.md"));
 }
 
+TEST(TableCli, DifferentTestMeshesWarnAndAStageOutsideTheThreeIsAnError) {
+  const Fixture fx;
+  // A run tested on the first mesh only: a warning naming both runs, and the table as it is.
+  write_run(fx.dir + "/short/pointnet-geometry",
+            {"pointnet", "geometry", Where::kTop, 0.5, 0.5, 0.5, 0.05, constant}, {fx.items[0]});
+  const test::RunResult r = test::run_texsal("table " + q(fx.runs) + " " + q(fx.dir + "/short") +
+                                             " -o " + q(fx.dir + "/a"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(
+      r.err.find(fx.dir + "/short/pointnet-geometry were tested on different meshes (2 and 1)"),
+      std::string::npos)
+      << r.err;
+  const nlohmann::json j = nlohmann::json::parse(test::read_text(fx.dir + "/a.json"));
+  EXPECT_EQ(j["rows"][1]["stages"]["geometry"]["test_meshes"], 1);
+  EXPECT_TRUE(test::run_texsal("table " + q(fx.runs) + " " + q(fx.dir + "/short") + " -q -o " +
+                               q(fx.dir + "/b"))
+                  .err.empty());
+  // A file without "se_pooled" (older texsal) shows the mean per-mesh SE.
+  nlohmann::json old = nlohmann::json::parse(test::read_text(fx.runs + "/mine-color/results.json"));
+  old["test"]["mean"].erase("se_pooled");
+  test::write_text(fx.dir + "/old/results.json", old.dump());
+  const test::RunResult o =
+      test::run_texsal("table " + q(fx.dir + "/old") + " -o " + q(fx.dir + "/c"));
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  EXPECT_NE(test::read_text(fx.dir + "/c.md").find("| **0.999** |"), std::string::npos);
+  // A stage texsal train does not write.
+  nlohmann::json bad = old;
+  bad["stage"] = "normals";
+  test::write_text(fx.dir + "/bad/results.json", bad.dump());
+  expect_one_line_failure(
+      test::run_texsal("table " + q(fx.dir + "/bad") + " -o " + q(fx.dir + "/d")),
+      fx.dir + "/bad/results.json: stage 'normals': expected geometry, color or texture");
+}
+
 TEST(TableCli, HelpListsEveryFlag) {
   const test::RunResult r = test::run_texsal("table --help");
   ASSERT_EQ(r.exit_code, 0) << r.err;
