@@ -42,7 +42,7 @@ set(TEXSAL_SKIP_MODULES "" CACHE STRING "Module folders not to build (a develope
 # Module graph (docs/design.md): mesh <- texture <- raycast <- gaze / saliency / simplify <- nn <- cli,
 # with the header-only util (a thread helper) below them all.
 # Every module folder with a CMakeLists.txt is built (nn only with TEXSAL_WITH_TORCH).
-set(TEXSAL_MODULES util mesh texture raycast gaze saliency simplify render)
+set(TEXSAL_MODULES util mesh geometry texture raycast gaze saliency simplify render)
 set(TEXSAL_BUILT_MODULES)
 foreach(module ${TEXSAL_MODULES})
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/texsal/${module}/CMakeLists.txt" AND

@@ -18,7 +18,7 @@ endfunction()
 # Sweeps over the whole corpus with a predictor or the CLI (seconds each, minutes under ASan; the
 # readers they exercise are fuzzed and tested mesh by mesh elsewhere). A gtest filter.
 set(TEXSAL_SLOW_TESTS
-    "ClassicalSaliency.EverySharedMesh*:PredictClassicalCli.NoOptions*:CliInfo.EverySharedMesh*")
+    "ClassicalSaliency.EverySharedMesh*:PredictClassicalCli.NoOptions*:CliInfo.EverySharedMesh*:Models/ModelTraining.*")
 
 # texsal_add_test_suite(<module> DEPS <targets...>): one gtest binary per tests/<module>/ folder.
 function(texsal_add_test_suite module)

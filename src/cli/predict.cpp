@@ -35,7 +35,10 @@ struct PredictArgs {
   std::string output;
   std::string export_path;
   std::string device = "cpu";
+  std::string model;           ///< for checkpoints without texsal's record
+  std::string point_features;  ///< likewise
   int threads = 0;
+  bool skip_bad = false;
   bool reference_graph = false;
   bool allow_degenerate = false;
   bool timings = false;
@@ -133,6 +136,8 @@ void run_predict(const PredictArgs& a) {
   popt.device = a.device;
   popt.threads = a.threads;
   popt.fast = !a.reference_graph;
+  popt.model = a.model;
+  popt.point_features = a.point_features;
   using Clock = std::chrono::steady_clock;
   auto since = [](Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
@@ -143,59 +148,74 @@ void run_predict(const PredictArgs& a) {
   NetworkInputOptions iopt = predictor.input_options();
   iopt.reject_degenerate = !a.allow_degenerate;
   Progress progress("predict", static_cast<int64_t>(meshes.size()), several);
+  int skipped = 0;
   for (const std::string& path : meshes) {
-    t0 = Clock::now();
-    const TexturedMesh mesh = load_mesh(path);
-    const double load = since(t0);
-    const bool needs_texture = predictor.info().network.stage != "geometry";
-    if (needs_texture && !mesh.has_uvs()) {
-      throw InvalidInputError(path + ": has no texture coordinates; the " +
-                              predictor.info().network.stage +
-                              " stage needs a textured mesh (UVs and a base-colour texture); a "
-                              "geometry-stage checkpoint (texsal train --stage geometry) does not");
+    try {
+      t0 = Clock::now();
+      const TexturedMesh mesh = load_mesh(path);
+      const double load = since(t0);
+      const bool needs_texture = predictor.info().network.stage != "geometry";
+      if (needs_texture && !mesh.has_uvs()) {
+        throw InvalidInputError(
+            path + ": has no texture coordinates; the " + predictor.info().network.stage +
+            " stage needs a textured mesh (UVs and a base-colour texture); a "
+            "geometry-stage checkpoint (texsal train --stage geometry) does not");
+      }
+      t0 = Clock::now();
+      const Topology topo = build_topology(mesh);
+      const NetworkInputs in = prepare_network_inputs(mesh, topo, iopt);
+      const double preprocess = since(t0);
+      if (needs_texture && in.texture_material == kNone) {
+        throw InvalidInputError(path + ": has no base-colour texture; the " +
+                                predictor.info().network.stage +
+                                " stage needs one (a geometry-stage checkpoint does not)");
+      }
+      if (!topo.is_closed_manifold()) {
+        progress.warn(path + " is not a closed 2-manifold (" +
+                      std::to_string(topo.num_boundary_edges) + " boundary, " +
+                      std::to_string(topo.num_nonmanifold_edges) +
+                      " non-manifold edges): the published network assumes one; missing neighbours "
+                      "are the face itself and rings stop at the edge (topology.h)");
+      }
+      int textured = 0;
+      for (const Material& m : mesh.materials) textured += m.base_color_image != kNone;
+      if (textured > 1) {
+        progress.warn(path + " has " + std::to_string(textured) +
+                      " textures; the network reads one, so '" +
+                      mesh.materials[in.texture_material].name + "''s is used for every face");
+      }
+      std::vector<float> values;
+      try {
+        values = predictor.predict(in);
+      } catch (const InvalidInputError& e) {
+        throw InvalidInputError(path + ": " + e.what());
+      }
+      const std::string csv = output_for(a.output, path, several, "_saliency.csv");
+      t0 = Clock::now();
+      write_outputs(a, path, several, mesh, values);
+      const double write = since(t0);
+      const auto& t = predictor.last_timings();
+      if (a.timings) {
+        std::fprintf(
+            stderr,
+            "timings %s: weights %.3f s (once), load %.3f s, preprocess %.3f s, network %.3f "
+            "s (texture_conv %.3f, patches %.3f, tex_conv %.3f, geometry %.3f, mesh_conv "
+            "%.3f, head %.3f), write %.3f s\n",
+            path.c_str(), load_weights, load, preprocess, t.total, t.texture_conv,
+            t.texture_patches, t.tex_conv, t.geometry, t.mesh_conv, t.head, write);
+      }
+      progress.step(fs::path(path).filename().string() + ": " + std::to_string(mesh.num_faces()) +
+                    " faces, network " + format_seconds(t.total) + " -> " + csv);
+    } catch (const InvalidInputError& e) {
+      if (!a.skip_bad) throw;
+      progress.warn(std::string("skipped: ") + e.what());
+      ++skipped;
     }
-    t0 = Clock::now();
-    const Topology topo = build_topology(mesh);
-    const NetworkInputs in = prepare_network_inputs(mesh, topo, iopt);
-    const double preprocess = since(t0);
-    if (needs_texture && in.texture_material == kNone) {
-      throw InvalidInputError(path + ": has no base-colour texture; the " +
-                              predictor.info().network.stage +
-                              " stage needs one (a geometry-stage checkpoint does not)");
-    }
-    if (!topo.is_closed_manifold()) {
-      progress.warn(path + " is not a closed 2-manifold (" +
-                    std::to_string(topo.num_boundary_edges) + " boundary, " +
-                    std::to_string(topo.num_nonmanifold_edges) +
-                    " non-manifold edges): the published network assumes one; missing neighbours "
-                    "are the face itself and rings stop at the edge (topology.h)");
-    }
-    int textured = 0;
-    for (const Material& m : mesh.materials) textured += m.base_color_image != kNone;
-    if (textured > 1) {
-      progress.warn(path + " has " + std::to_string(textured) +
-                    " textures; the network reads one, so '" +
-                    mesh.materials[in.texture_material].name + "''s is used for every face");
-    }
-    const std::vector<float> values = predictor.predict(in);
-    const std::string csv = output_for(a.output, path, several, "_saliency.csv");
-    t0 = Clock::now();
-    write_outputs(a, path, several, mesh, values);
-    const double write = since(t0);
-    const auto& t = predictor.last_timings();
-    if (a.timings) {
-      std::fprintf(
-          stderr,
-          "timings %s: weights %.3f s (once), load %.3f s, preprocess %.3f s, network %.3f "
-          "s (texture_conv %.3f, patches %.3f, tex_conv %.3f, geometry %.3f, mesh_conv "
-          "%.3f, head %.3f), write %.3f s\n",
-          path.c_str(), load_weights, load, preprocess, t.total, t.texture_conv, t.texture_patches,
-          t.tex_conv, t.geometry, t.mesh_conv, t.head, write);
-    }
-    progress.step(fs::path(path).filename().string() + ": " + std::to_string(mesh.num_faces()) +
-                  " faces, network " + format_seconds(t.total) + " -> " + csv);
   }
   progress.finish();
+  if (skipped > 0 && skipped == static_cast<int>(meshes.size())) {
+    throw InvalidInputError("predict: every mesh was skipped (see the warnings)");
+  }
 #endif
 }
 
@@ -210,6 +230,15 @@ void add_predict_command(CLI::App& app) {
                   "contrast), geometry, texture, or network (the default with --weights)");
   cmd->add_option("--weights", a->weights,
                   "Network checkpoint (published torch.save format or texsal's)");
+  cmd->add_option("--model", a->model,
+                  "The model of a checkpoint saved by a reference implementation (torch.save of "
+                  "its state_dict): texmeshnet (default), pointnet, pointnet2-ssg, pointnet2-msg, "
+                  "sal3d, meshnet, meshnet++; texsal checkpoints record theirs");
+  cmd->add_option(
+      "--point-features", a->point_features,
+      "Point models' inputs of such a checkpoint: normal (xyz + normal, default) or xyz");
+  cmd->add_flag("--skip-bad", a->skip_bad,
+                "Warn and go on when a mesh cannot be used (network predictions)");
   cmd->add_option("-o,--output", a->output,
                   "Output CSV (one mesh) or folder (several); default <stem>_saliency.csv here");
   cmd->add_option("--export", a->export_path,

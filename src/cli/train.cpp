@@ -34,6 +34,7 @@ struct TrainArgs {
   bool nearest = false;
   bool no_rotation = false;
   bool paper_schedule = false;
+  std::string recipe;  ///< "" = published for texmeshnet, paper for the comparison models
   bool quiet = false;
   int stop_after_epoch = 0;  ///< hidden test hook: end like a kill once epoch K is saved (0: never)
 };
@@ -98,6 +99,12 @@ void apply_config(const std::string& path, TrainArgs* a, const CLI::App& cmd) {
         o.seed = v.get<uint64_t>();
       else if (key == "stage")
         o.network.stage = v.get<std::string>();
+      else if (key == "model")
+        o.network.model = v.get<std::string>();
+      else if (key == "point-features")
+        o.network.point_features = v.get<std::string>();
+      else if (key == "recipe")
+        ;  // read before the other settings (apply_recipe)
       else if (key == "without")
         a->without = v.get<std::vector<std::string>>();
       else if (key == "nearest")
@@ -226,7 +233,40 @@ std::vector<uint8_t> render_curves(const std::vector<nn::EpochRecord>& h) {
   return cv.encode_png();
 }
 
+// The recipe's settings for every option that the command line does not give; --config and
+// --paper-schedule are applied after it. "published": the published training configuration
+// (TrainOptions' defaults). "paper": the paper's "Implementation Details" for the comparison
+// models: L1 loss, AdamW lr 1e-3, x0.1 every 50 epochs, 250 epochs.
+void apply_recipe(TrainArgs* a, const CLI::App& cmd) {
+  std::string recipe = a->recipe;
+  if (recipe.empty() && !a->config.empty()) {
+    std::ifstream in(a->config);
+    try {
+      const nlohmann::json j = nlohmann::json::parse(in);
+      if (j.is_object() && j.contains("recipe")) recipe = j["recipe"].get<std::string>();
+      if (cmd.count("--model") == 0 && j.is_object() && j.contains("model"))
+        a->o.network.model = j["model"].get<std::string>();
+    } catch (const nlohmann::json::exception&) {
+      // apply_config reports it
+    }
+  }
+  if (recipe.empty()) recipe = a->o.network.model == "texmeshnet" ? "published" : "paper";
+  if (recipe != "published" && recipe != "paper") {
+    throw InvalidInputError("--recipe " + recipe + ": use published or paper");
+  }
+  if (recipe == "published") return;
+  nn::TrainOptions& o = a->o;
+  auto unset = [&](const char* flag) { return cmd.count(flag) == 0; };
+  if (unset("--epochs")) o.epochs = 250;
+  if (unset("--lr")) o.lr = 1e-3;
+  if (unset("--schedule")) o.schedule = "step";
+  if (unset("--step-size")) o.step_size = 50;
+  if (unset("--step-gamma")) o.step_gamma = 0.1;
+  if (unset("--kld-weight")) o.kld_weight = 0;
+}
+
 void run_train(TrainArgs& a, const CLI::App& cmd) {
+  apply_recipe(&a, cmd);
   if (!a.config.empty()) apply_config(a.config, &a, cmd);
   apply_ablations(&a);
   nn::TrainOptions& o = a.o;
@@ -326,6 +366,17 @@ void add_train_command(CLI::App& app) {
                   "imagenet (train and inference), published (train only), none")
       ->capture_default_str();
   cmd->add_option("--texture-size", o.texture_size, "Texture's shorter side (published 1024)")
+      ->capture_default_str();
+  cmd->add_option("--model", o.network.model,
+                  "texmeshnet (the published network), pointnet, pointnet2-ssg, pointnet2-msg, "
+                  "sal3d, meshnet or meshnet++ (docs/models.md)")
+      ->capture_default_str();
+  cmd->add_option("--recipe", a->recipe,
+                  "published (texmeshnet's default: the published configuration) or paper (the "
+                  "comparison models' default: L1, AdamW 1e-3, x0.1 every 50 of 250 epochs); "
+                  "flags given override it");
+  cmd->add_option("--point-features", o.network.point_features,
+                  "Point models' inputs: normal (xyz + normal) or xyz")
       ->capture_default_str();
   cmd->add_option("--stage", o.network.stage, "Input stage: geometry, color or texture")
       ->capture_default_str();

@@ -34,6 +34,32 @@ std::string reference_file(const std::string& rel) {
   return corpus_dir() + "/reference/spot/" + rel;
 }
 
+std::string gunzip_to(const std::string& gz, const std::string& out) {
+  gzFile in = gzopen(gz.c_str(), "rb");
+  if (!in) {
+    ADD_FAILURE() << gz << ": missing; the test vectors belong to the repository";
+    return "";
+  }
+  std::string bytes;
+  char buf[1 << 16];
+  int n = 0;
+  while ((n = gzread(in, buf, sizeof buf)) > 0) bytes.append(buf, static_cast<size_t>(n));
+  const bool ok = n == 0 && gzeof(in);
+  gzclose(in);
+  if (!ok || bytes.empty()) {
+    ADD_FAILURE() << gz << ": not a complete gzip stream";
+    return "";
+  }
+  return write_text(out, bytes);
+}
+
+std::string gunzip_to_temp(const std::string& gz) {
+  std::string name = gz.substr(gz.find_last_of('/') + 1);
+  if (name.size() > 3 && name.compare(name.size() - 3, 3, ".gz") == 0)
+    name.resize(name.size() - 3);
+  return gunzip_to(gz, temp_dir("gunzip") + "/" + name);
+}
+
 std::string reference_inputs() {
   static std::mutex mutex;
   static std::string dir;
@@ -43,22 +69,7 @@ std::string reference_inputs() {
   for (const char* name : {"centers", "normals", "corners", "neighbors", "ring_1", "ring_2",
                            "ring_3", "uv_grid", "texture"}) {
     const std::string gz = reference_file(std::string("inputs/") + name + ".npy.gz");
-    gzFile in = gzopen(gz.c_str(), "rb");
-    if (!in) {
-      ADD_FAILURE() << gz << ": missing; the conformance vectors belong to the repository";
-      return "";
-    }
-    std::string bytes;
-    char buf[1 << 16];
-    int n = 0;
-    while ((n = gzread(in, buf, sizeof buf)) > 0) bytes.append(buf, static_cast<size_t>(n));
-    const bool ok = n == 0 && gzeof(in);
-    gzclose(in);
-    if (!ok || bytes.empty()) {
-      ADD_FAILURE() << gz << ": not a complete gzip stream";
-      return "";
-    }
-    write_text(out + "/" + name + ".npy", bytes);
+    if (gunzip_to(gz, out + "/" + name + ".npy").empty()) return "";
   }
   dir = out;
   return dir;

@@ -22,6 +22,11 @@ std::string reference_file(const std::string& rel);
 /// corners, neighbors, ring_1..3, uv_grid, texture), decompressed once per test process from the
 /// corpus's .npy.gz files. Fails the calling test (and returns "") if one is missing or broken.
 std::string reference_inputs();
+/// Decompresses a .gz file of the corpus to `out` (or to a fresh temp file named as the file
+/// without ".gz"); returns the path. Fails the calling test (and returns "") if the file is
+/// missing or not a complete gzip stream.
+std::string gunzip_to(const std::string& gz, const std::string& out);
+std::string gunzip_to_temp(const std::string& gz);
 /// The published network's conformance contract, as README.md and docs/reference-network.md state
 /// it: texsal's outputs equal the reference outputs within this max abs difference.
 inline constexpr double kConformanceTolerance = 1e-3;

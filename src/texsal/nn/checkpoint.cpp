@@ -40,6 +40,14 @@ std::string name_list(const std::vector<std::string>& names) {
 }  // namespace
 
 bool load_state_dict(TexMeshSaliencyNet& net, const StateDict& dict, const std::string& path) {
+  return load_state_dict(*net, dict, path,
+                         net->options.is_published()
+                             ? std::string("published TexMeshSaliency network")
+                             : "TexMeshSaliency network (" + net->options.describe() + ")");
+}
+
+bool load_state_dict(torch::nn::Module& net, const StateDict& dict, const std::string& path,
+                     const std::string& what) {
   bool all_prefixed = !dict.tensors.empty();
   for (const ArchiveTensor& t : dict.tensors) all_prefixed &= t.name.rfind("module.", 0) == 0;
   std::unordered_map<std::string, const ArchiveTensor*> by_name;
@@ -64,17 +72,14 @@ bool load_state_dict(TexMeshSaliencyNet& net, const StateDict& dict, const std::
     }
     target.copy_(to_tensor(t).to(target.dtype()));
   };
-  for (auto& p : net->named_parameters(true)) assign(p.key(), p.value());
-  for (auto& b : net->named_buffers(true)) assign(b.key(), b.value());
+  for (auto& p : net.named_parameters(true)) assign(p.key(), p.value());
+  for (auto& b : net.named_buffers(true)) assign(b.key(), b.value());
   std::vector<std::string> unexpected;
   for (const auto& [name, t] : by_name)
     if (!used.count(name)) unexpected.push_back(name);
   std::sort(unexpected.begin(), unexpected.end());
   if (!missing.empty() || !misshaped.empty() || !unexpected.empty()) {
-    std::string msg =
-        path + ": not a checkpoint of the " +
-        (net->options.is_published() ? std::string("published") : net->options.describe()) +
-        " TexMeshSaliency network";
+    std::string msg = path + ": not a checkpoint of the " + what;
     if (!missing.empty()) msg += "; missing " + name_list(missing);
     if (!unexpected.empty()) msg += "; unexpected " + name_list(unexpected);
     if (!misshaped.empty()) msg += "; mis-shaped " + name_list(misshaped);
@@ -83,7 +88,7 @@ bool load_state_dict(TexMeshSaliencyNet& net, const StateDict& dict, const std::
   return all_prefixed;
 }
 
-StateDict state_dict_of(const TexMeshSaliencyNet& net, const std::string& prefix) {
+StateDict state_dict_of(const torch::nn::Module& net, const std::string& prefix) {
   StateDict dict;
   auto add = [&](const std::string& name, const torch::Tensor& value) {
     const torch::Tensor t = value.detach().to(torch::kCPU).contiguous();
@@ -104,8 +109,8 @@ StateDict state_dict_of(const TexMeshSaliencyNet& net, const std::string& prefix
     a.storage = std::move(storage);
     dict.tensors.push_back(std::move(a));
   };
-  for (const auto& p : net->named_parameters(true)) add(p.key(), p.value());
-  for (const auto& b : net->named_buffers(true)) add(b.key(), b.value());
+  for (const auto& p : net.named_parameters(true)) add(p.key(), p.value());
+  for (const auto& b : net.named_buffers(true)) add(b.key(), b.value());
   return dict;
 }
 

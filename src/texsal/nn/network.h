@@ -12,33 +12,10 @@
 
 #include <vector>
 
+#include "texsal/nn/model_base.h"
 #include "texsal/nn/network_config.h"
 
 namespace texsal::nn {
-
-/// Inputs of one forward pass, channel-first as the published training script feeds them.
-struct NetInputs {
-  torch::Tensor centers;    ///< [B,3,F] f32
-  torch::Tensor normals;    ///< [B,3,F] f32
-  torch::Tensor corners;    ///< [B,9,F] f32
-  torch::Tensor neighbors;  ///< [B,F,3] i64, edge order v0v1, v1v2, v2v0
-  torch::Tensor ring_1;     ///< [B,F,3] i64
-  torch::Tensor ring_2;     ///< [B,F,6] i64
-  torch::Tensor ring_3;     ///< [B,F,12] i64
-  torch::Tensor texture;    ///< [B,3,H,W] f32, rows flipped (row 0 = v 0)
-  torch::Tensor uv_grid;    ///< [B,F,9,9,3] f32, grid_sample coordinates, z = 0
-  torch::Tensor colors;     ///< [B,3,F] f32 per-face colour (the "color" stage only)
-
-  /// A packed batch of meshes of any face counts: B = 1, the meshes' faces one after another
-  /// (neighbour and ring indices offset accordingly), `segments` their face counts and
-  /// `textures` their [1,3,H,W] textures. Every BatchNorm then sees the statistics over all faces
-  /// (pixels) of all meshes, as the published [B,...] batch does when the counts are equal;
-  /// convolutions along the face axis and over textures run per mesh. Empty: an ordinary batch.
-  std::vector<int64_t> segments;
-  std::vector<torch::Tensor> textures;
-
-  NetInputs to(const torch::Device& device) const;
-};
 
 using TexMeshSaliencyNetOptions = NetworkConfig;
 
@@ -132,11 +109,12 @@ TORCH_MODULE(MeshConvolution);
 // off parts are not created (their parameters do not exist), and the layers after them get
 // correspondingly fewer input channels. Depth D: mesh_conv1..D with widths 256, 512, 1024, ...;
 // the head concatenates every block's spatial output and fusion_mlp(s_D, t_D).
-class TexMeshSaliencyNetImpl : public torch::nn::Module {
+class TexMeshSaliencyNetImpl : public SaliencyModelImpl {
  public:
   explicit TexMeshSaliencyNetImpl(const NetworkConfig& config = {});
   /// [B,F] saliency in (0,1); a packed batch gives [1, sum F].
   torch::Tensor forward(const NetInputs& in);
+  torch::Tensor forward_batch(const ModelBatch& batch) override { return forward(batch.net); }
 
   /// The stages before the head, exposed for per-module timing and the fast inference path.
   torch::Tensor structural_stream(const NetInputs& in);  ///< t0 [B,131,F]

@@ -1,5 +1,6 @@
 #include "texsal/nn/network_config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -7,9 +8,20 @@
 
 namespace texsal::nn {
 
+const std::vector<std::string>& model_names() {
+  static const std::vector<std::string> names = {
+      "texmeshnet", "pointnet", "pointnet2-ssg", "pointnet2-msg", "sal3d", "meshnet", "meshnet++"};
+  return names;
+}
+
+int64_t NetworkConfig::point_channels() const {
+  return point_features == "xyz" ? 3 : 6;
+}
+
 bool NetworkConfig::is_published() const {
-  return stage == "texture" && spatial && shape && structural && aggregation && latent_code &&
-         bilinear && grid_expand && width == 1.0 && depth == 2 && num_kernel == 64;
+  return model == "texmeshnet" && stage == "texture" && spatial && shape && structural &&
+         aggregation && latent_code && bilinear && grid_expand && width == 1.0 && depth == 2 &&
+         num_kernel == 64;
 }
 
 int64_t NetworkConfig::channels(int64_t published) const {
@@ -17,6 +29,15 @@ int64_t NetworkConfig::channels(int64_t published) const {
 }
 
 void NetworkConfig::validate() const {
+  const auto& names = model_names();
+  if (std::find(names.begin(), names.end(), model) == names.end()) {
+    std::string list;
+    for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+    throw InvalidInputError("unknown model '" + model + "': use one of " + list);
+  }
+  if (point_features != "normal" && point_features != "xyz") {
+    throw InvalidInputError("point features '" + point_features + "': use normal or xyz");
+  }
   if (stage != "texture" && stage != "color" && stage != "geometry") {
     throw InvalidInputError("stage '" + stage + "': use geometry, color or texture");
   }
@@ -39,6 +60,16 @@ void NetworkConfig::validate() const {
 }
 
 std::string NetworkConfig::describe() const {
+  if (model != "texmeshnet") {
+    std::string out = model + ", " + stage;
+    if (point_features != "normal") out += ", xyz only";
+    if (width != 1.0) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, ", width %g", width);
+      out += buf;
+    }
+    return out;
+  }
   std::string out = stage, without;
   auto add = [&](bool on, const char* name) {
     if (!on) without += (without.empty() ? "" : ", ") + std::string(name);
@@ -69,6 +100,9 @@ std::string NetworkConfig::to_json() const {
       {"structural", structural}, {"aggregation", aggregation}, {"latent_code", latent_code},
       {"bilinear", bilinear},     {"grid_expand", grid_expand}, {"width", width},
       {"depth", depth},           {"num_kernel", num_kernel}};
+  // Written only when not the default, so texmeshnet records read as before by older texsal.
+  if (model != "texmeshnet") j["model"] = model;
+  if (point_features != "normal") j["point_features"] = point_features;
   return j.dump();
 }
 
@@ -78,7 +112,11 @@ NetworkConfig NetworkConfig::from_json(const std::string& text, const std::strin
     const nlohmann::json j = nlohmann::json::parse(text);
     if (!j.is_object()) throw InvalidInputError(context + ": the network record is not an object");
     for (const auto& [key, value] : j.items()) {
-      if (key == "stage") {
+      if (key == "model") {
+        c.model = value.get<std::string>();
+      } else if (key == "point_features") {
+        c.point_features = value.get<std::string>();
+      } else if (key == "stage") {
         c.stage = value.get<std::string>();
       } else if (key == "spatial") {
         c.spatial = value.get<bool>();

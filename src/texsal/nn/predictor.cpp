@@ -1,6 +1,7 @@
 #include "texsal/nn/predictor.h"
 
 #include <chrono>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -9,6 +10,7 @@
 #include "texsal/mesh/error.h"
 #include "texsal/nn/checkpoint.h"
 #include "texsal/nn/fast_inference.h"
+#include "texsal/nn/model.h"
 #include "texsal/nn/network.h"
 #include "texsal/nn/torch_archive.h"
 
@@ -36,9 +38,47 @@ struct SaliencyPredictor::Impl {
   CheckpointInfo info;
   PredictTimings timings;
   torch::Device device{torch::kCPU};
-  TexMeshSaliencyNet net{nullptr};
+  SaliencyModel model;              ///< every model
+  TexMeshSaliencyNet net{nullptr};  ///< the same object when it is texmeshnet
   std::unique_ptr<FastNet> fast;
 };
+
+namespace {
+
+// For a reference checkpoint whose keys do not fit the asked model: the registered model (at
+// width 1, either point feature set) whose parameter and buffer names and shapes are exactly
+// the file's, or "".
+std::string model_with_keys(const StateDict& dict, const std::string& except) {
+  std::map<std::string, std::vector<int64_t>> file;
+  for (const ArchiveTensor& t : dict.tensors) {
+    const bool prefixed = t.name.rfind("module.", 0) == 0;
+    file[prefixed ? t.name.substr(7) : t.name] = t.shape;
+  }
+  for (const std::string& name : model_names()) {
+    if (name == except) continue;
+    for (const char* features : {"normal", "xyz"}) {
+      NetworkConfig c;
+      c.model = name;
+      c.stage = "geometry";
+      c.point_features = features;
+      std::map<std::string, std::vector<int64_t>> keys;
+      try {
+        torch::NoGradGuard no_grad;
+        const SaliencyModel m = make_model(c);
+        for (const auto& p : m->named_parameters(true))
+          keys[p.key()] = std::vector<int64_t>(p.value().sizes().begin(), p.value().sizes().end());
+        for (const auto& b : m->named_buffers(true))
+          keys[b.key()] = std::vector<int64_t>(b.value().sizes().begin(), b.value().sizes().end());
+      } catch (const Error&) {
+        continue;
+      }
+      if (keys == file) return name;
+    }
+  }
+  return "";
+}
+
+}  // namespace
 
 SaliencyPredictor::SaliencyPredictor(const std::string& weights, const PredictorOptions& options)
     : impl_(std::make_unique<Impl>()) {
@@ -61,7 +101,8 @@ SaliencyPredictor::SaliencyPredictor(const std::string& weights, const Predictor
   torch::set_num_threads(threads);
 
   const StateDict dict = read_torch_state_dict(weights);
-  auto meta = dict.extra_records.find("texsal.json");
+  const auto meta = dict.extra_records.find("texsal.json");
+  const bool has_record = meta != dict.extra_records.end();
   if (meta != dict.extra_records.end()) {
     try {
       const nlohmann::json j = nlohmann::json::parse(meta->second);
@@ -76,15 +117,38 @@ SaliencyPredictor::SaliencyPredictor(const std::string& weights, const Predictor
       throw InvalidInputError(weights + ": bad texsal.json record (" + e.what() + ")");
     }
   }
-  impl_->net = TexMeshSaliencyNet(impl_->info.network);
-  impl_->info.published_format = load_state_dict(impl_->net, dict, weights);
+  NetworkConfig& network = impl_->info.network;
+  if (has_record) {
+    if (!options.model.empty() && options.model != network.model) {
+      throw InvalidInputError(weights + ": a checkpoint of the " + network.model +
+                              " model, asked to load as " + options.model +
+                              "; drop --model (texsal checkpoints record their model)");
+    }
+  } else {
+    if (!options.model.empty()) network.model = options.model;
+    if (!options.point_features.empty()) network.point_features = options.point_features;
+    network.stage = network.model == "texmeshnet" ? network.stage : "geometry";
+    impl_->info.stage = network.stage;
+    network.validate();
+  }
+  impl_->model = make_model(network);
+  impl_->net = TexMeshSaliencyNet(std::dynamic_pointer_cast<TexMeshSaliencyNetImpl>(impl_->model));
+  try {
+    impl_->info.published_format =
+        load_state_dict(*impl_->model, dict, weights, model_title(network));
+  } catch (const InvalidInputError& e) {
+    const std::string other = has_record ? "" : model_with_keys(dict, network.model);
+    if (other.empty()) throw;
+    throw InvalidInputError(weights + ": holds a " + other + " checkpoint, not one of the " +
+                            network.model + " model; use --model " + other);
+  }
   int64_t n = 0;
-  for (const auto& p : impl_->net->parameters()) n += p.numel();
+  for (const auto& p : impl_->model->parameters()) n += p.numel();
   impl_->info.num_parameters = n;
-  impl_->net->eval();
-  impl_->net->to(impl_->device);
+  impl_->model->eval();
+  impl_->model->to(impl_->device);
   // The fast path's patch sampler is a CPU kernel: on CUDA the module graph runs (cuDNN).
-  if (options.fast && impl_->device.is_cpu() && impl_->info.network.is_published())
+  if (options.fast && impl_->net && impl_->device.is_cpu() && impl_->info.network.is_published())
     impl_->fast = std::make_unique<FastNet>(impl_->net);
 }
 
@@ -112,6 +176,20 @@ std::vector<float> SaliencyPredictor::predict(const NetworkInputs& in) {
   c10::InferenceMode guard;
   const int64_t f = in.num_faces;
   if (f < 1) throw InvalidInputError("predict: the mesh has no faces");
+  if (!impl_->net) {
+    // A comparison model: its preprocessing, then one packed batch of this mesh.
+    const NetworkConfig& network = impl_->info.network;
+    ModelBatch b = single_mesh_batch(in, network, false, prepare_model_inputs(in, network));
+    if (!impl_->device.is_cpu()) b.net = b.net.to(impl_->device);
+    PredictTimings& t = impl_->timings;
+    t = PredictTimings{};
+    t.to_tensors = seconds_since(start);
+    const torch::Tensor out =
+        impl_->model->forward_batch(b).reshape({f}).to(torch::kCPU).contiguous();
+    std::vector<float> values(out.data_ptr<float>(), out.data_ptr<float>() + f);
+    t.total = seconds_since(start);
+    return values;
+  }
   NetInputs x;
   x.centers = blob(in.centers.data(), {1, f, 3}, torch::kFloat32).permute({0, 2, 1}).contiguous();
   x.normals = blob(in.normals.data(), {1, f, 3}, torch::kFloat32).permute({0, 2, 1}).contiguous();

@@ -1,5 +1,6 @@
-// Saliency prediction with the published network: load a checkpoint, run inference on a mesh's
-// network inputs. Torch-free interface (pimpl), so the CLI does not include LibTorch.
+// Saliency prediction with the published network or any comparison model (nn/model.h): load a
+// checkpoint, run inference on a mesh's network inputs. Torch-free interface (pimpl), so the CLI
+// does not include LibTorch.
 #pragma once
 
 #include <memory>
@@ -18,6 +19,12 @@ struct PredictorOptions {
   /// GEMMs over the 9x9 patches (same outputs within float rounding). false: the module graph
   /// exactly as the published code runs it. CPU only: on CUDA the module graph always runs.
   bool fast = true;
+  /// The model of a checkpoint without texsal's record (a reference implementation's
+  /// torch.save(state_dict)): "" = texmeshnet. For a texsal checkpoint it must be "" or the
+  /// recorded model.
+  std::string model;
+  /// Point models' input channels for such a checkpoint ("" = "normal").
+  std::string point_features;
 };
 
 /// The preprocessing a checkpoint expects, from texsal's own checkpoints ("texsal.json" record);
@@ -41,14 +48,16 @@ struct PredictTimings {
 class SaliencyPredictor {
  public:
   /// Throws InvalidInputError naming the file for a checkpoint of another architecture (missing,
-  /// unexpected and mis-shaped keys listed by name), a truncated or non-checkpoint file; and
-  /// Error for an unavailable device.
+  /// unexpected and mis-shaped keys listed by name, and the model the keys belong to when they
+  /// are another registered model's), a truncated or non-checkpoint file, a texsal checkpoint of
+  /// another model than options.model (naming both); and Error for an unavailable device.
   SaliencyPredictor(const std::string& weights, const PredictorOptions& options = {});
   ~SaliencyPredictor();
   SaliencyPredictor(SaliencyPredictor&&) noexcept;
   SaliencyPredictor& operator=(SaliencyPredictor&&) noexcept;
 
-  /// One value per face in (0,1), in the mesh's face order.
+  /// One value per face, in the mesh's face order ((0,1) for texmeshnet). InvalidInputError when
+  /// the model's preprocessing cannot take the mesh (saying why).
   std::vector<float> predict(const NetworkInputs& inputs);
 
   const CheckpointInfo& info() const;

@@ -16,6 +16,7 @@
 #include "texsal/mesh/atomic_file.h"
 #include "texsal/mesh/error.h"
 #include "texsal/nn/checkpoint.h"
+#include "texsal/nn/model.h"
 #include "texsal/nn/network.h"
 #include "texsal/nn/training_data.h"
 #include "texsal/saliency/face_values.h"
@@ -123,11 +124,17 @@ torch::Tensor from_vector(const std::vector<float>& v, c10::IntArrayRef shape) {
 }
 
 // One packed batch (NetInputs::segments) of samples; rotations when `rng` is given.
-NetInputs make_batch(const std::vector<const TrainingSample*>& samples, const NetworkConfig& net,
-                     bool normalize_texture, std::mt19937_64* rng, torch::Tensor* target) {
+using Preps = std::vector<std::shared_ptr<const ModelPrep>>;
+
+ModelBatch make_batch(const std::vector<const TrainingSample*>& samples, const Preps& preps,
+                      const NetworkConfig& net, bool normalize_texture, std::mt19937_64* rng,
+                      torch::Tensor* target) {
   std::vector<torch::Tensor> centers, normals, corners, neighbors, r1, r2, r3, grids, colors,
       targets;
-  NetInputs x;
+  ModelBatch batch;
+  batch.prep = preps;
+  batch.prep.resize(samples.size());
+  NetInputs& x = batch.net;
   int64_t offset = 0;
   const torch::Tensor mean = torch::tensor({kImageNetMean[0], kImageNetMean[1], kImageNetMean[2]});
   const torch::Tensor stdev = torch::tensor({kImageNetStd[0], kImageNetStd[1], kImageNetStd[2]});
@@ -176,7 +183,7 @@ NetInputs make_batch(const std::vector<const TrainingSample*>& samples, const Ne
   if (!grids.empty()) x.uv_grid = torch::cat(grids).unsqueeze(0);
   if (!colors.empty()) x.colors = torch::cat(colors).t().unsqueeze(0).contiguous();
   if (target) *target = torch::cat(targets).unsqueeze(0);
-  return x;
+  return batch;
 }
 
 struct Loss {
@@ -193,7 +200,10 @@ Loss compute_loss(const torch::Tensor& pred, const torch::Tensor& target,
   const std::vector<torch::Tensor> gs = target.split_with_sizes(segments, 1);
   torch::Tensor kld = torch::zeros({}, pred.options());
   for (size_t i = 0; i < ps.size(); ++i) {
-    const torch::Tensor p = ps[i] / ps[i].sum();
+    // Comparison models' outputs are not bounded below: the KLD sees them clamped at 0 (the
+    // published network's sigmoid output is unchanged by it).
+    const torch::Tensor pc = ps[i].clamp_min(0);
+    const torch::Tensor p = pc / pc.sum();
     const torch::Tensor g = gs[i] / gs[i].sum();
     kld = kld + (g * torch::log(kKldEps + g / (p + kKldEps))).sum();
   }
@@ -209,9 +219,11 @@ Loss compute_loss(const torch::Tensor& pred, const torch::Tensor& target,
 class SampleStore {
  public:
   SampleStore(const SampleCache* cache, size_t budget) : cache_(cache), budget_(budget) {}
-  void add(const DatasetItem& item, TrainingSample sample) {
+  void add(const DatasetItem& item, TrainingSample sample,
+           std::shared_ptr<const ModelPrep> prep = nullptr) {
     const size_t bytes = sample_bytes(sample);
     items_.push_back(item);
+    preps_.push_back(std::move(prep));
     if (used_ + bytes <= budget_) {
       used_ += bytes;
       resident_.push_back(std::make_shared<TrainingSample>(std::move(sample)));
@@ -225,6 +237,8 @@ class SampleStore {
   }
   size_t size() const { return items_.size(); }
   const DatasetItem& item(size_t i) const { return items_[i]; }
+  /// The model's preprocessing of sample i (always in memory; nullptr when it has none).
+  const std::shared_ptr<const ModelPrep>& prep(size_t i) const { return preps_[i]; }
 
  private:
   static size_t sample_bytes(const TrainingSample& s) {
@@ -237,6 +251,7 @@ class SampleStore {
   const SampleCache* cache_;
   size_t budget_, used_ = 0;
   std::vector<DatasetItem> items_;
+  std::vector<std::shared_ptr<const ModelPrep>> preps_;
   std::vector<std::shared_ptr<TrainingSample>> resident_;
 };
 
@@ -246,6 +261,7 @@ std::string checkpoint_record(const TrainOptions& o, int epoch) {
   nlohmann::json j;
   j["format"] = "texsal-checkpoint";
   j["version"] = 1;
+  j["model"] = o.network.model;
   j["stage"] = o.network.stage;
   j["network"] = nlohmann::json::parse(o.network.to_json());
   j["imagenet_normalize"] = o.texture_normalization == "imagenet";
@@ -255,9 +271,11 @@ std::string checkpoint_record(const TrainOptions& o, int epoch) {
   return j.dump(2);
 }
 
-void save_model(const TexMeshSaliencyNet& net, const TrainOptions& o, int epoch,
+void save_model(const SaliencyModel& net, const TrainOptions& o, int epoch,
                 const std::string& path) {
-  StateDict dict = state_dict_of(net, "module.");
+  // The published network's files keep DataParallel's "module." prefix (as the published
+  // training script saves them); the comparison models' use their reference code's plain names.
+  StateDict dict = state_dict_of(*net, o.network.model == "texmeshnet" ? "module." : "");
   dict.extra_records["texsal.json"] = checkpoint_record(o, epoch);
   ensure_parent_directory(path);
   write_torch_state_dict(path, dict);
@@ -335,18 +353,18 @@ struct Run {
   const TrainOptions& o;
   const TrainCallbacks& cb;
   torch::Device device{torch::kCPU};
-  TexMeshSaliencyNet net{nullptr};
+  SaliencyModel net;
   std::unique_ptr<torch::optim::AdamW> optimizer;
   // Data parallelism over several CUDA devices (TrainOptions::gpus), as the published
   // nn.DataParallel: the batch's meshes split in order over the devices, each replica runs its
   // part with its own BatchNorm statistics, gradients summed on device 0, buffers (BatchNorm
   // running statistics) from device 0's replica. Written without torch/nn/parallel (which
   // Debian's CPU build cannot compile); on CPU builds it is never used.
-  std::vector<TexMeshSaliencyNet> replicas;  ///< devices 1..G-1
+  std::vector<SaliencyModel> replicas;  ///< devices 1..G-1
   std::vector<torch::Device> replica_devices;
 
-  Loss data_parallel_step(const std::vector<const TrainingSample*>& samples, bool normalize,
-                          std::mt19937_64* rng) {
+  Loss data_parallel_step(const std::vector<const TrainingSample*>& samples, const Preps& preps,
+                          bool normalize, std::mt19937_64* rng) {
     const size_t g = replicas.size() + 1;
     int64_t faces = 0;
     for (const TrainingSample* s : samples) faces += s->inputs.num_faces;
@@ -356,7 +374,7 @@ struct Run {
     {
       torch::NoGradGuard no_grad;
       const auto mp = net->parameters(), mb = net->buffers();
-      for (TexMeshSaliencyNet& rep : replicas) {
+      for (SaliencyModel& rep : replicas) {
         const auto rp = rep->parameters(), rb = rep->buffers();
         for (size_t i = 0; i < mp.size(); ++i) rp[i].copy_(mp[i]);
         for (size_t i = 0; i < mb.size(); ++i) rb[i].copy_(mb[i]);
@@ -369,13 +387,17 @@ struct Run {
       const std::vector<const TrainingSample*> part(
           samples.begin() + static_cast<std::ptrdiff_t>(k * per),
           samples.begin() + static_cast<std::ptrdiff_t>(std::min(samples.size(), (k + 1) * per)));
-      TexMeshSaliencyNet& model = k == 0 ? net : replicas[k - 1];
+      const Preps part_preps(
+          preps.begin() + static_cast<std::ptrdiff_t>(k * per),
+          preps.begin() + static_cast<std::ptrdiff_t>(std::min(preps.size(), (k + 1) * per)));
+      SaliencyModel& model = k == 0 ? net : replicas[k - 1];
       const torch::Device dev = k == 0 ? device : replica_devices[k - 1];
       torch::Tensor target;
-      NetInputs x = make_batch(part, o.network, normalize, rng, &target);
-      x = x.to(dev);
+      ModelBatch b = make_batch(part, part_preps, o.network, normalize, rng, &target);
+      b.net = b.net.to(dev);
+      const NetInputs& x = b.net;
       target = target.to(dev);
-      const torch::Tensor pred = model->forward(x);
+      const torch::Tensor pred = model->forward_batch(b);
       // This part's share of the batch loss: L1 over all faces of the batch, KLD over its meshes.
       const Loss l = compute_loss(pred, target, x.segments, o.kld_weight);
       const double part_faces = static_cast<double>(target.numel());
@@ -390,7 +412,7 @@ struct Run {
     }
     torch::NoGradGuard no_grad;
     const auto mp = net->parameters();
-    for (TexMeshSaliencyNet& rep : replicas) {
+    for (SaliencyModel& rep : replicas) {
       const auto rp = rep->parameters();
       for (size_t i = 0; i < mp.size(); ++i) {
         if (!rp[i].grad().defined()) continue;
@@ -405,13 +427,14 @@ struct Run {
     if (cb.warn) cb.warn(m);
   }
 
-  std::vector<float> predict(const TrainingSample& s) {
+  std::vector<float> predict(const TrainingSample& s,
+                             const std::shared_ptr<const ModelPrep>& prep) {
     torch::NoGradGuard no_grad;
     net->eval();
-    NetInputs x =
-        make_batch({&s}, o.network, o.texture_normalization == "imagenet", nullptr, nullptr);
-    if (!device.is_cpu()) x = x.to(device);
-    const torch::Tensor out = net->forward(x).reshape({-1}).to(torch::kCPU).contiguous();
+    ModelBatch b = make_batch({&s}, {prep}, o.network, o.texture_normalization == "imagenet",
+                              nullptr, nullptr);
+    if (!device.is_cpu()) b.net = b.net.to(device);
+    const torch::Tensor out = net->forward_batch(b).reshape({-1}).to(torch::kCPU).contiguous();
     return std::vector<float>(out.data_ptr<float>(), out.data_ptr<float>() + out.numel());
   }
 
@@ -422,7 +445,7 @@ struct Run {
     eo.seed = o.seed;
     for (size_t i : ids) {
       const auto s = store.get(i);
-      std::vector<float> p = predict(*s);
+      std::vector<float> p = predict(*s, store.prep(i));
       meshes.push_back(evaluate_mesh(s->name, p, s->target, s->fixations, s->inputs.areas, eo));
       if (preds) preds->push_back(std::move(p));
     }
@@ -568,8 +591,14 @@ Splits load_samples(const Run& r, const Dataset& dataset, const SampleCache& cac
                                   ": has no base-colour texture; the texture stage needs one "
                                   "(train the geometry stage, or leave the mesh out)");
         }
+        std::shared_ptr<const ModelPrep> prep;
+        try {
+          prep = prepare_model_inputs(s.inputs, r.o.network);
+        } catch (const InvalidInputError& e) {
+          throw InvalidInputError(item.mesh_path + ": " + e.what());
+        }
         part.ids->push_back(store->size());
-        store->add(item, std::move(s));
+        store->add(item, std::move(s), std::move(prep));
       } catch (const Error& e) {
         errors.push_back(e.what());
         bad_names.push_back(item.name);
@@ -610,8 +639,11 @@ void hold_out_validation(const TrainOptions& o, Splits* s) {
 void build_model(Run& r) {
   const TrainOptions& o = r.o;
   torch::manual_seed(o.seed);
-  r.net = TexMeshSaliencyNet(o.network);
-  init_published(r.net);
+  r.net = make_model(o.network);
+  if (auto published = std::dynamic_pointer_cast<TexMeshSaliencyNetImpl>(r.net)) {
+    TexMeshSaliencyNet holder(published);
+    init_published(holder);
+  }
   r.net->to(r.device);
   if (o.gpus > 1) {
     if (!r.device.is_cuda()) {
@@ -625,7 +657,7 @@ void build_model(Run& r) {
     }
     for (int k = 1; k < o.gpus; ++k) {
       const torch::Device dev(torch::kCUDA, static_cast<c10::DeviceIndex>(k));
-      TexMeshSaliencyNet rep(o.network);
+      SaliencyModel rep = make_model(o.network);
       rep->to(dev);
       r.replicas.push_back(rep);
       r.replica_devices.push_back(dev);
@@ -669,8 +701,8 @@ RunState read_resume_state(Run& r) {
   }
   const int epoch = st.at("epoch").get<int>();
   const fs::path dir = run / "state" / st.at("dir").get<std::string>();
-  load_state_dict(r.net, read_torch_state_dict((dir / "model.pt").string()),
-                  (dir / "model.pt").string());
+  load_state_dict(*r.net, read_torch_state_dict((dir / "model.pt").string()),
+                  (dir / "model.pt").string(), model_title(o.network));
   torch::serialize::InputArchive archive;
   archive.load_from((dir / "optimizer.pt").string(), r.device);
   r.optimizer->load(archive);
@@ -689,26 +721,26 @@ RunState read_resume_state(Run& r) {
 
 // One optimisation step on the samples (rotated with `rotation_rng` unless null): the batch's
 // loss, its gradients applied to r.net by AdamW.
-Loss train_step(Run& r, const std::vector<const TrainingSample*>& samples,
+Loss train_step(Run& r, const std::vector<const TrainingSample*>& samples, const Preps& preps,
                 std::mt19937_64* rotation_rng) {
   const bool normalize_train = r.o.texture_normalization != "none";
   torch::Tensor target;
-  NetInputs x;
+  ModelBatch b;
   if (r.replicas.empty()) {
-    x = make_batch(samples, r.o.network, normalize_train, rotation_rng, &target);
+    b = make_batch(samples, preps, r.o.network, normalize_train, rotation_rng, &target);
     if (!r.device.is_cpu()) {
-      x = x.to(r.device);
+      b.net = b.net.to(r.device);
       target = target.to(r.device);
     }
   }
   r.optimizer->zero_grad();
   Loss loss;
   if (r.replicas.empty()) {
-    const torch::Tensor pred = r.net->forward(x);
-    loss = compute_loss(pred, target, x.segments, r.o.kld_weight);
+    const torch::Tensor pred = r.net->forward_batch(b);
+    loss = compute_loss(pred, target, b.net.segments, r.o.kld_weight);
     loss.total.backward();
   } else {
-    loss = r.data_parallel_step(samples, normalize_train, rotation_rng);
+    loss = r.data_parallel_step(samples, preps, normalize_train, rotation_rng);
   }
   r.optimizer->step();
   return loss;
@@ -736,11 +768,13 @@ EpochRecord train_epoch(Run& r, const SampleStore& store, const std::vector<size
   for (int step = 0; step < steps; ++step) {
     std::vector<std::shared_ptr<const TrainingSample>> held;
     std::vector<const TrainingSample*> samples;
+    Preps preps;
     for (size_t k = step * batch; k < std::min(order.size(), (step + 1) * batch); ++k) {
       held.push_back(store.get(order[k]));
       samples.push_back(held.back().get());
+      preps.push_back(store.prep(order[k]));
     }
-    const Loss loss = train_step(r, samples, o.augment_rotation ? &rotation_rng : nullptr);
+    const Loss loss = train_step(r, samples, preps, o.augment_rotation ? &rotation_rng : nullptr);
     const double lv = loss.total.item<double>();
     if (!std::isfinite(lv)) {
       throw Error("epoch " + std::to_string(epoch) + " step " + std::to_string(step + 1) +
@@ -827,11 +861,23 @@ void test_best_model(Run& r, const SampleStore& store, const std::vector<size_t>
                      TrainResult* result) {
   const TrainOptions& o = r.o;
   const fs::path run(o.run_dir);
-  load_state_dict(r.net, read_torch_state_dict(result->best_checkpoint), result->best_checkpoint);
+  load_state_dict(*r.net, read_torch_state_dict(result->best_checkpoint), result->best_checkpoint,
+                  model_title(o.network));
   const std::string label = o.label.empty() ? o.network.describe() : o.label;
   nlohmann::json results;
   results["label"] = label;
+  results["model"] = o.network.model;
+  results["stage"] = o.network.stage;
   results["network"] = nlohmann::json::parse(o.network.to_json());
+  results["dataset_root"] = fs::absolute(o.dataset_root).string();
+  nlohmann::json items = nlohmann::json::array();
+  for (size_t id : test_ids) {
+    const DatasetItem& item = store.item(id);
+    items.push_back({{"name", item.name},
+                     {"mesh", fs::absolute(item.mesh_path).string()},
+                     {"target", fs::absolute(item.saliency_csv).string()}});
+  }
+  results["test_items"] = items;
   results["best_epoch"] = result->best_epoch;
   results["train_meshes"] = result->train_meshes;
   results["validation_meshes"] = result->validation_meshes;
@@ -910,8 +956,12 @@ StepTimings time_training_step(const NetworkInputs& inputs, const std::vector<fl
   torch::set_num_threads(
       threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   torch::manual_seed(0);
-  TexMeshSaliencyNet net(network);
-  init_published(net);
+  SaliencyModel net = make_model(network);
+  if (auto published = std::dynamic_pointer_cast<TexMeshSaliencyNetImpl>(net)) {
+    TexMeshSaliencyNet holder(published);
+    init_published(holder);
+  }
+  const std::shared_ptr<const ModelPrep> prep = prepare_model_inputs(inputs, network);
   net->train();
   torch::optim::AdamW opt(net->parameters(), torch::optim::AdamWOptions(1e-3).weight_decay(5e-4));
   TrainingSample s;
@@ -922,10 +972,11 @@ StepTimings time_training_step(const NetworkInputs& inputs, const std::vector<fl
     std::mt19937_64 rng(k);
     auto start = Clock::now();
     torch::Tensor tgt;
-    const NetInputs x = make_batch({&s}, network, true, &rng, &tgt);
+    const ModelBatch x = make_batch({&s}, {prep}, network, true, &rng, &tgt);
     opt.zero_grad();
-    const torch::Tensor pred = net->forward(x);
-    const Loss loss = compute_loss(pred, tgt, x.segments, 0.2);
+    const torch::Tensor pred = net->forward_batch(x);
+    const Loss loss =
+        compute_loss(pred, tgt, x.net.segments, network.model == "texmeshnet" ? 0.2 : 0);
     t.forward = seconds_since(start);
     auto b = Clock::now();
     loss.total.backward();
@@ -934,6 +985,46 @@ StepTimings time_training_step(const NetworkInputs& inputs, const std::vector<fl
     opt.step();
     t.optimizer = seconds_since(b);
     if (k > 0) t.steps.push_back(seconds_since(start));
+  }
+  return t;
+}
+
+ModelTimings time_model(const NetworkInputs& inputs, const std::vector<float>& target,
+                        const NetworkConfig& network, int repeats, int threads) {
+  torch::set_num_threads(
+      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  torch::manual_seed(0);
+  ModelTimings t;
+  SaliencyModel net = make_model(network);
+  t.parameters = count_trainable_parameters(*net);
+  std::shared_ptr<const ModelPrep> prep;
+  for (int k = 0; k <= repeats; ++k) {
+    const auto start = Clock::now();
+    prep = prepare_model_inputs(inputs, network);
+    if (k > 0) t.prepare.push_back(seconds_since(start));
+  }
+  TrainingSample s;
+  s.inputs = inputs;
+  s.target = target;
+  torch::Tensor tgt;
+  const ModelBatch x = make_batch({&s}, {prep}, network, true, nullptr, &tgt);
+  net->eval();
+  for (int k = 0; k <= repeats; ++k) {
+    const auto start = Clock::now();
+    c10::InferenceMode guard;
+    const torch::Tensor out = net->forward_batch(x);
+    (void)out.sum().item<float>();
+    if (k > 0) t.inference.push_back(seconds_since(start));
+  }
+  net->train();
+  torch::optim::AdamW opt(net->parameters(), torch::optim::AdamWOptions(1e-3).weight_decay(5e-4));
+  for (int k = 0; k <= repeats; ++k) {
+    const auto start = Clock::now();
+    opt.zero_grad();
+    const Loss loss = compute_loss(net->forward_batch(x), tgt, x.net.segments, 0);
+    loss.total.backward();
+    opt.step();
+    if (k > 0) t.step.push_back(seconds_since(start));
   }
   return t;
 }

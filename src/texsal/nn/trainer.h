@@ -114,4 +114,15 @@ struct StepTimings {
 StepTimings time_training_step(const NetworkInputs& inputs, const std::vector<float>& target,
                                const NetworkConfig& network, int repeats, int threads = 0);
 
+/// Any model's costs on one mesh, for bench/models_bench: its per-mesh preprocessing, an
+/// inference forward (eval mode, no gradients) and a training step (forward + backward + AdamW,
+/// train mode, L1 loss), seconds of each of `repeats` runs after one warm-up; and its trainable
+/// parameter count.
+struct ModelTimings {
+  std::vector<double> prepare, inference, step;
+  int64_t parameters = 0;
+};
+ModelTimings time_model(const NetworkInputs& inputs, const std::vector<float>& target,
+                        const NetworkConfig& network, int repeats, int threads = 0);
+
 }  // namespace texsal::nn
