@@ -1,7 +1,7 @@
 find_package(benchmark QUIET)
 file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp")
 # Benches of modules that are not built (no LibTorch, skipped modules) are left out.
-set(_bench_modules "network:nn" "train:nn" "gaze:gaze" "simplify:simplify")
+set(_bench_modules "network:nn" "train:nn" "models:nn" "learning:nn" "gaze:gaze" "simplify:simplify" "geometry:geometry")
 foreach(pair ${_bench_modules})
   string(REPLACE ":" ";" pair "${pair}")
   list(GET pair 0 bench)
@@ -10,6 +10,10 @@ foreach(pair ${_bench_modules})
     list(REMOVE_ITEM bench_sources "${CMAKE_CURRENT_SOURCE_DIR}/${bench}_bench.cpp")
   endif()
 endforeach()
+# geometry_bench is a Google Benchmark program (libbenchmark-dev); left out without it.
+if(NOT TARGET benchmark::benchmark)
+  list(REMOVE_ITEM bench_sources "${CMAKE_CURRENT_SOURCE_DIR}/geometry_bench.cpp")
+endif()
 foreach(src ${bench_sources})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
@@ -24,11 +28,15 @@ foreach(src ${bench_sources})
 endforeach()
 
 # The network bench measures inference as the texsal binary runs it: with tcmalloc (docs/design.md).
-foreach(torch_bench network_bench train_bench)
+foreach(torch_bench network_bench train_bench models_bench learning_bench)
   if(TARGET ${torch_bench} AND TEXSAL_TCMALLOC)
     target_link_libraries(${torch_bench} PRIVATE "${TEXSAL_TCMALLOC}")
   endif()
 endforeach()
+
+if(TARGET geometry_bench)
+  target_link_libraries(geometry_bench PRIVATE benchmark::benchmark)
+endif()
 
 # Peers measured beside texsal (bench only, never a dependency of the library).
 find_package(meshoptimizer QUIET)
