@@ -21,7 +21,10 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(TexsalModule)
 
 if(TEXSAL_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # -O1 (after the build type's -O3): it halves the compile time of the LibTorch files under the
+  # sanitizers (measured: 161 s -> 85 s CPU for nn/trainer.cpp), and the tests' time is spent in
+  # the prebuilt LibTorch anyway.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -O1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
