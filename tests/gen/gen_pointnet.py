@@ -211,8 +211,9 @@ def main():
         "inputs": "reference/spot/inputs/centers.npy.gz and normals.npy.gz, channels [xyz, normal]",
         "faces": int(values.shape[0]),
         "seed": args.seed,
-        "weights": "k * 2^-round(log2(sqrt(fan_in))) / 4, k uniform in [-7, 7]; BatchNorm gamma "
-                   "1 + k/16, beta k/16; running mean/var around the layer input's statistics",
+        "weights": "k * 2^-round(log2(sqrt(fan_in))) / 4, k uniform in [-7, 7] (conv4 at a "
+                   "quarter of that); BatchNorm gamma 1 + k/16, beta k/16; running mean/var "
+                   "around the layer input's statistics",
         "trainable_parameters": {"C=3": counts[3], "C=6": counts[6], "C=9": counts[9]},
         "weights_pt_bytes": raw_bytes,
         "weights_pt_gz_bytes": gz_bytes,
