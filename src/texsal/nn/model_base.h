@@ -58,6 +58,9 @@ class SaliencyModelImpl : public torch::nn::Module {
  public:
   /// [1,N]: one value per face of the packed batch, in its face order.
   virtual torch::Tensor forward_batch(const ModelBatch& batch) = 0;
+  /// The model's own regularisation term of the last training forward, already weighted, which
+  /// the trainer adds to the loss (PointNet's feature-transform term); undefined for none.
+  virtual torch::Tensor regularization_loss() const { return {}; }
 };
 using SaliencyModel = std::shared_ptr<SaliencyModelImpl>;
 

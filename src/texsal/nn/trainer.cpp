@@ -401,9 +401,10 @@ struct Run {
       // This part's share of the batch loss: L1 over all faces of the batch, KLD over its meshes.
       const Loss l = compute_loss(pred, target, x.segments, o.kld_weight);
       const double part_faces = static_cast<double>(target.numel());
-      const torch::Tensor share =
-          l.l1 * (part_faces / faces) +
-          o.kld_weight * l.kld * (static_cast<double>(part.size()) / meshes);
+      torch::Tensor share = l.l1 * (part_faces / faces) +
+                            o.kld_weight * l.kld * (static_cast<double>(part.size()) / meshes);
+      const torch::Tensor reg = model->regularization_loss();
+      if (reg.defined()) share = share + reg * (static_cast<double>(part.size()) / meshes);
       share.backward();
       total.total = total.total + share.detach().to(torch::kCPU);
       total.l1 = total.l1 + (l.l1 * (part_faces / faces)).detach().to(torch::kCPU);
@@ -738,6 +739,8 @@ Loss train_step(Run& r, const std::vector<const TrainingSample*>& samples, const
   if (r.replicas.empty()) {
     const torch::Tensor pred = r.net->forward_batch(b);
     loss = compute_loss(pred, target, b.net.segments, r.o.kld_weight);
+    const torch::Tensor reg = r.net->regularization_loss();
+    if (reg.defined()) loss.total = loss.total + reg;
     loss.total.backward();
   } else {
     loss = r.data_parallel_step(samples, preps, normalize_train, rotation_rng);

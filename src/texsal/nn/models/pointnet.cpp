@@ -23,8 +23,8 @@
 // and leave them unchanged. Eval mode is exactly the reference's.
 // The reference's loss adds 0.001 * mean over meshes of ||A A^T - I||_F for the feature transform
 // A (pointnet_utils.py feature_transform_reguliarzer): last_feature_transform keeps A of the last
-// forward and feature_transform_regularizer() computes that term; texsal's trainer does not add
-// it yet.
+// forward and feature_transform_regularizer() computes that term; regularization_loss() gives the
+// trainer 0.001 times it in training.
 #include <string>
 #include <vector>
 
@@ -199,6 +199,11 @@ class PointNetSegImpl : public SaliencyModelImpl {
     const torch::Tensor& a = last_feature_transform;
     const torch::Tensor eye = torch::eye(a.size(1), a.options()).unsqueeze(0);
     return torch::frobenius_norm(torch::bmm(a, a.transpose(1, 2)) - eye, {1, 2}).mean();
+  }
+
+  torch::Tensor regularization_loss() const override {
+    if (!is_training() || !last_feature_transform.defined()) return {};
+    return 0.001 * feature_transform_regularizer();
   }
 
   PointNetEncoder feat{nullptr};
