@@ -1,6 +1,7 @@
 // The test corpus (tests/data) stands alone: every file in it has a MANIFEST.txt row with its size,
 // sha256 prefix, source and license; every row names a file that is there; every asset is credited
-// in THIRD_PARTY.md; and the corpus stays small enough to clone (about 50 MB).
+// in THIRD_PARTY.md; and the corpus stays small enough to clone (about 50 MB, plus about 12 MB
+// of comparison-model vectors).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -137,13 +138,21 @@ TEST(Corpus, EveryAssetIsCreditedInThirdParty) {
   }
 }
 
-TEST(Corpus, StaysUnderFiftyMegabytes) {
-  uintmax_t total = 0;
+// Two budgets: the meshes and the published network's vectors near 50 MB (benchmarks take
+// --assets DIR for more), and the comparison models' weight-compatibility vectors (models/, their
+// random weights gzip-compressed) near 12 MB.
+TEST(Corpus, StaysWithinItsBudgets) {
+  uintmax_t corpus = 0, models = 0;
+  const fs::path models_dir = fs::path(test::corpus_dir()) / "models";
   for (const auto& e : fs::recursive_directory_iterator(test::corpus_dir())) {
-    if (e.is_regular_file()) total += e.file_size();
+    if (!e.is_regular_file()) continue;
+    const std::string rel = e.path().lexically_relative(test::corpus_dir()).generic_string();
+    (rel.rfind("models/", 0) == 0 ? models : corpus) += e.file_size();
   }
-  std::printf("tests/data: %.1f MB\n", total / 1e6);
-  EXPECT_LT(total, 50'000'000u) << "keep the corpus near 50 MB: benchmarks take --assets DIR";
+  std::printf("tests/data: %.1f MB of meshes and reference vectors, %.1f MB of model vectors\n",
+              corpus / 1e6, models / 1e6);
+  EXPECT_LT(corpus, 50'000'000u) << "keep the corpus near 50 MB: benchmarks take --assets DIR";
+  EXPECT_LT(models, 12'000'000u) << "keep the model vectors small: compressible random weights";
 }
 
 }  // namespace
