@@ -147,7 +147,7 @@ PackedHierarchy::PackedHierarchy(const ModelBatch& batch, const std::string& mod
     mesh_of_face.insert(mesh_of_face.end(), segments[m], static_cast<int64_t>(m));
   }
   mesh_of_row_[0] = index_tensor(mesh_of_face, device);
-  xyz_[0] = net.centers[0].t();
+  xyz_[0] = net.centers[0];
 
   for (size_t l = 1; l < n_levels; ++l) {
     const PointHierarchy::Level& first = preps[0]->levels[l - 1];
@@ -167,12 +167,12 @@ PackedHierarchy::PackedHierarchy(const ModelBatch& batch, const std::string& mod
     mesh_of_row_[l] = index_tensor(mesh_of_row, device);
     if (group_all_[l]) {
       if (l == 1) throw Error(model + ": a group-all level must follow a sampled level");
-      xyz_[l] = torch::zeros({rows_[l], 3}, net.centers.options());
+      xyz_[l] = torch::zeros({3, rows_[l]}, net.centers.options());
       continue;
     }
     sample_[l] = index_tensor(sample, device);
     for (const std::vector<int64_t>& g : groups) group_[l].push_back(index_tensor(g, device));
-    xyz_[l] = xyz_[l - 1].index_select(0, sample_[l]);
+    xyz_[l] = xyz_[l - 1].index_select(1, sample_[l]);
   }
 
   // Interpolation l+1 -> l: indices into level l+1 rows.
@@ -188,25 +188,36 @@ PackedHierarchy::PackedHierarchy(const ModelBatch& batch, const std::string& mod
       offset += p->levels[l].points;
     }
     interp_index_[l] = index_tensor(index, device);
-    interp_weight_[l] = float_tensor(weight, device).view({rows_[l], 3, 1});
+    interp_weight_[l] = float_tensor(weight, device).view({1, rows_[l], 3});
   }
 }
 
 torch::Tensor PackedHierarchy::interpolate(size_t level, const torch::Tensor& coarse) const {
   // A group-all level has one row per mesh: mesh_of_row_ of the finer level picks it.
-  if (group_all_[level + 1]) return coarse.index_select(0, mesh_of_row_[level]);
+  if (group_all_[level + 1]) return coarse.index_select(1, mesh_of_row_[level]);
   const torch::Tensor picked =
-      coarse.index_select(0, interp_index_[level]).view({rows_[level], 3, coarse.size(1)});
-  return (picked * interp_weight_[level]).sum(1);
+      coarse.index_select(1, interp_index_[level]).view({coarse.size(0), rows_[level], 3});
+  return (picked * interp_weight_[level]).sum(2);
 }
 
 // ---------------------------------------------------------------------------------------------
 // Layers.
 
-torch::Tensor PointConv::forward(const torch::Tensor& rows) const {
+torch::Tensor pointwise_conv(const torch::Tensor& x, const torch::Tensor& weight,
+                             const torch::Tensor& bias) {
+  const int64_t out = weight.size(0), in = weight.size(1), p = x.size(1);
+  const torch::Tensor x4 = x.contiguous().view({1, in, p, 1});
+  const torch::Tensor w4 = weight.view({out, in, 1, 1});
+  if (!x.is_cpu()) return torch::conv2d(x4, w4, bias).view({out, p});
+  const c10::optional<torch::Tensor> b =
+      bias.defined() ? c10::optional<torch::Tensor>(bias) : c10::nullopt;
+  return at::mkldnn_convolution(x4, w4, b, {0, 0}, {1, 1}, {1, 1}, 1).view({out, p});
+}
+
+torch::Tensor PointConv::forward(const torch::Tensor& x) const {
   const torch::Tensor& w = conv2d ? conv2d->weight : conv1d->weight;
   const torch::Tensor& b = conv2d ? conv2d->bias : conv1d->bias;
-  return torch::relu(bn.ptr()->forward(torch::nn::functional::linear(rows, w.flatten(1), b)));
+  return torch::relu(bn.ptr()->forward(pointwise_conv(x, w, b).unsqueeze(0)).squeeze(0));
 }
 
 SetAbstractionImpl::SetAbstractionImpl(PointCode code, int64_t features, const Mlps& mlps)
@@ -238,29 +249,30 @@ SetAbstractionImpl::SetAbstractionImpl(PointCode code, int64_t features, const M
 torch::Tensor SetAbstractionImpl::forward(const PackedHierarchy& h, size_t level,
                                           const torch::Tensor& features) {
   const torch::Tensor& xyz = h.xyz(level - 1);
+  const int64_t d = features.size(0);
   if (h.group_all(level)) {
     // One group of all the previous level's points per mesh, [xyz, features] (the centre is the
     // origin), max-pooled within each mesh.
-    torch::Tensor x = torch::cat({xyz, features}, 1);
+    torch::Tensor x = torch::cat({xyz, features}, 0);
     for (const PointConv& c : mlps_[0]) x = c.forward(x);
     const int64_t meshes = h.rows(level);
-    return x.view({meshes, h.rows(level - 1) / meshes, x.size(1)}).amax(1);
+    return x.view({x.size(0), meshes, h.rows(level - 1) / meshes}).amax(2);
   }
-  const torch::Tensor centres = h.xyz(level).unsqueeze(1);
+  const torch::Tensor centres = h.xyz(level).unsqueeze(2);
   const int64_t rows = h.rows(level);
   std::vector<torch::Tensor> outs;
   for (size_t i = 0; i < mlps_.size(); ++i) {
     const torch::Tensor& g = h.group(level, i);
     const int64_t k = g.size(0) / rows;
-    const torch::Tensor rel = xyz.index_select(0, g).view({rows, k, 3}) - centres;
-    const torch::Tensor feat = features.index_select(0, g).view({rows, k, features.size(1)});
+    const torch::Tensor rel = xyz.index_select(1, g).view({3, rows, k}) - centres;
+    const torch::Tensor feat = features.index_select(1, g).view({d, rows, k});
     torch::Tensor x =
-        code_ == PointCode::kYanx27Msg ? torch::cat({feat, rel}, 2) : torch::cat({rel, feat}, 2);
-    x = x.view({rows * k, x.size(2)});
+        code_ == PointCode::kYanx27Msg ? torch::cat({feat, rel}, 0) : torch::cat({rel, feat}, 0);
+    x = x.view({d + 3, rows * k});
     for (const PointConv& c : mlps_[i]) x = c.forward(x);
-    outs.push_back(x.view({rows, k, x.size(1)}).amax(1));
+    outs.push_back(x.view({x.size(0), rows, k}).amax(2));
   }
-  return outs.size() == 1 ? outs[0] : torch::cat(outs, 1);
+  return outs.size() == 1 ? outs[0] : torch::cat(outs, 0);
 }
 
 FeaturePropagationImpl::FeaturePropagationImpl(PointCode code, int64_t in_channels,
@@ -283,15 +295,14 @@ torch::Tensor FeaturePropagationImpl::forward(const PackedHierarchy& h, size_t l
                                               const torch::Tensor& coarse) {
   torch::Tensor x = h.interpolate(level, coarse);
   if (skip.defined())
-    x = code_ == PointCode::kFandos ? torch::cat({x, skip}, 1) : torch::cat({skip, x}, 1);
+    x = code_ == PointCode::kFandos ? torch::cat({x, skip}, 0) : torch::cat({skip, x}, 0);
   for (const PointConv& c : mlp_) x = c.forward(x);
   return x;
 }
 
-torch::Tensor point_input_rows(const NetInputs& net, int64_t channels) {
-  const torch::Tensor xyz = net.centers[0].t();
-  if (channels == 3) return xyz.contiguous();
-  return torch::cat({xyz, net.normals[0].t()}, 1);
+torch::Tensor point_input(const NetInputs& net, int64_t channels) {
+  if (channels == 3) return net.centers[0].contiguous();
+  return torch::cat({net.centers[0], net.normals[0]}, 0);
 }
 
 }  // namespace texsal::nn

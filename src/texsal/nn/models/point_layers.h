@@ -5,10 +5,12 @@
 // models/pointnet2_utils.py and FandosA/3D_Mesh_Saliency_Prediction_PyTorch
 // model/set_abstraction.py, feature_propagation.py).
 //
-// Layout: every level's points are rows of a channels-last [rows, C] tensor, the meshes of a packed
-// batch one after another; a 1x1 convolution is one matrix product over all rows of the batch, so
-// a packed batch costs one call per layer. BatchNorm sees all rows of the batch (as the reference
-// over a [B,...] batch); sampling, grouping, pooling and interpolation stay within each mesh.
+// Layout: a level's features are one channel-first [C, rows] tensor, the meshes of a packed batch
+// one after another along the rows; grouping and interpolation are index_selects with offset
+// indices, so a packed batch costs one convolution per layer. BatchNorm sees all rows of the batch
+// (as the reference over a [B,...] batch); sampling, grouping, pooling and interpolation stay
+// within each mesh. The 1x1 convolutions call oneDNN directly (docs/design.md, LibTorch on this
+// machine: matrix products and single-thread 1x1 convolutions run on the reference BLAS).
 //
 // Includes <torch/torch.h>: only src/texsal/nn may include this header.
 #pragma once
@@ -68,7 +70,7 @@ class PackedHierarchy {
   /// for a mesh of another face count.
   PackedHierarchy(const ModelBatch& batch, const std::string& model, size_t levels);
 
-  /// [rows, 3] centres of a level (level 0: the faces; group-all levels: zeros).
+  /// [3, rows] centres of a level (level 0: the faces; group-all levels: zeros).
   const torch::Tensor& xyz(size_t level) const { return xyz_[level]; }
   /// [rows] rows of level-1 that are the centres of `level` >= 1 (not for group-all levels).
   const torch::Tensor& sample(size_t level) const { return sample_[level]; }
@@ -76,7 +78,7 @@ class PackedHierarchy {
   const torch::Tensor& group(size_t level, size_t i) const { return group_[level][i]; }
   bool group_all(size_t level) const { return group_all_[level]; }
   int64_t rows(size_t level) const { return rows_[level]; }
-  /// [rows(level+1), C] -> [rows(level), C]: the 3-NN interpolation of the coarser level's
+  /// [C, rows(level+1)] -> [C, rows(level)]: the 3-NN interpolation of the coarser level's
   /// features at the finer level's points (a group-all level's one feature is repeated).
   torch::Tensor interpolate(size_t level, const torch::Tensor& coarse) const;
 
@@ -85,7 +87,7 @@ class PackedHierarchy {
   std::vector<bool> group_all_;
   std::vector<torch::Tensor> xyz_, sample_;
   std::vector<std::vector<torch::Tensor>> group_;
-  std::vector<torch::Tensor> interp_index_, interp_weight_;  // [rows*3], [rows,3,1]
+  std::vector<torch::Tensor> interp_index_, interp_weight_;  // [rows*3], [1,rows,3]
   std::vector<torch::Tensor> mesh_of_row_;                   // [rows] per level (group-all use)
 };
 
@@ -102,14 +104,19 @@ enum class PointCode { kYanx27, kYanx27Msg, kFandos };
 using Widths = std::vector<int64_t>;
 using Mlps = std::vector<Widths>;
 
-/// One 1x1 convolution + BatchNorm + ReLU over rows [P, C]. The convolution keeps its reference
-/// module kind and shape ([out,in,1] or [out,in,1,1]) for the state_dict; BatchNorm1d over rows
-/// has the same parameters, buffers and numbers as the reference's BatchNorm2d over [B,C,K,S].
+/// A 1x1 convolution [C, P] -> [O, P] with a Conv1d or Conv2d weight ([O,C,1] or [O,C,1,1]) and
+/// an optional bias, through oneDNN on the CPU (differentiable).
+torch::Tensor pointwise_conv(const torch::Tensor& x, const torch::Tensor& weight,
+                             const torch::Tensor& bias);
+
+/// One 1x1 convolution + BatchNorm + ReLU over [C, P]. The convolution keeps its reference module
+/// kind and shape for the state_dict; BatchNorm1d over [1, C, P] has the same parameters, buffers
+/// and numbers as the reference's BatchNorm2d over [B, C, K, S].
 struct PointConv {
   torch::nn::Conv1d conv1d{nullptr};
   torch::nn::Conv2d conv2d{nullptr};
   torch::nn::BatchNorm1d bn{nullptr};
-  torch::Tensor forward(const torch::Tensor& rows) const;
+  torch::Tensor forward(const torch::Tensor& x) const;
 };
 
 /// Set abstraction: per centre, its group's [xyz - centre, features] rows through the shared MLP
@@ -118,7 +125,7 @@ class SetAbstractionImpl : public torch::nn::Module {
  public:
   /// `features` input channels D (the conv input is D + 3); one MLP of widths per radius.
   SetAbstractionImpl(PointCode code, int64_t features, const Mlps& mlps);
-  /// [rows(level-1), D] -> [rows(level), out_channels()]
+  /// [D, rows(level-1)] -> [out_channels(), rows(level)]
   torch::Tensor forward(const PackedHierarchy& h, size_t level, const torch::Tensor& features);
   int64_t out_channels() const { return out_channels_; }
 
@@ -134,7 +141,7 @@ TORCH_MODULE(SetAbstraction);
 class FeaturePropagationImpl : public torch::nn::Module {
  public:
   FeaturePropagationImpl(PointCode code, int64_t in_channels, const Widths& mlp);
-  /// skip [rows(level), Ds] (or undefined), coarse [rows(level+1), Dc] -> [rows(level), out]
+  /// skip [Ds, rows(level)] (or undefined), coarse [Dc, rows(level+1)] -> [out, rows(level)]
   torch::Tensor forward(const PackedHierarchy& h, size_t level, const torch::Tensor& skip,
                         const torch::Tensor& coarse);
 
@@ -144,16 +151,8 @@ class FeaturePropagationImpl : public torch::nn::Module {
 };
 TORCH_MODULE(FeaturePropagation);
 
-/// The level-0 input rows [N, C] of a point model: the face centres, then (point_features
-/// "normal") the unit normals, as the references concatenate their points tensor.
-torch::Tensor point_input_rows(const NetInputs& net, int64_t channels);
-
-/// [N, C] rows -> [1, C, N] and back, around with_stage_feature and the heads.
-inline torch::Tensor rows_to_channels(const torch::Tensor& rows) {
-  return rows.t().unsqueeze(0);
-}
-inline torch::Tensor channels_to_rows(const torch::Tensor& x) {
-  return x.squeeze(0).t();
-}
+/// The level-0 input [C, N] of a point model: the face centres, then (point_features "normal")
+/// the unit normals, as the references concatenate their points tensor.
+torch::Tensor point_input(const NetInputs& net, int64_t channels);
 
 }  // namespace texsal::nn

@@ -54,7 +54,7 @@ class PointNet2SsgImpl : public SaliencyModelImpl {
 
   torch::Tensor forward_batch(const ModelBatch& batch) override {
     const PackedHierarchy h(batch, kName, ssg_levels().size());
-    const torch::Tensor l0 = point_input_rows(batch.net, channels_);
+    const torch::Tensor l0 = point_input(batch.net, channels_);
     const torch::Tensor l1 = sa1_->forward(h, 1, l0);
     const torch::Tensor l2 = sa2_->forward(h, 2, l1);
     const torch::Tensor l3 = sa3_->forward(h, 3, l2);
@@ -63,10 +63,9 @@ class PointNet2SsgImpl : public SaliencyModelImpl {
     x = fp3_->forward(h, 2, l2, x);
     x = fp2_->forward(h, 1, l1, x);
     x = fp1_->forward(h, 0, {}, x);
-    x = channels_to_rows(with_stage_feature(rows_to_channels(x), stage_, batch.net));
+    x = with_stage_feature(x.unsqueeze(0), stage_, batch.net).squeeze(0);
     x = torch::dropout(head_.forward(x), 0.5, is_training());
-    x = torch::nn::functional::linear(x, conv2_->weight.flatten(1), conv2_->bias);
-    return x.view({1, -1});
+    return pointwise_conv(x, conv2_->weight, conv2_->bias);  // [1, N]
   }
 
  private:

@@ -51,19 +51,18 @@ class Sal3dImpl : public SaliencyModelImpl {
 
   torch::Tensor forward_batch(const ModelBatch& batch) override {
     const PackedHierarchy h(batch, kName, sal3d_levels().size());
-    const torch::Tensor input = point_input_rows(batch.net, channels_);  // [xyz, normal]
-    const torch::Tensor xyz = input.narrow(1, 0, 3);
-    const torch::Tensor features = input.narrow(1, 3, channels_ - 3);
+    const torch::Tensor input = point_input(batch.net, channels_);  // [xyz, normal]
+    const torch::Tensor xyz = input.narrow(0, 0, 3);
+    const torch::Tensor features = input.narrow(0, 3, channels_ - 3);
     const torch::Tensor l1 = sa1_->forward(h, 1, features);
     const torch::Tensor l2 = sa2_->forward(h, 2, l1);
     const torch::Tensor l3 = sa3_->forward(h, 3, l2);
     torch::Tensor x = fp1_->forward(h, 2, l2, l3);
     x = fp2_->forward(h, 1, l1, x);
-    x = fp3_->forward(h, 0, torch::cat({features, xyz}, 1), x);
-    x = channels_to_rows(with_stage_feature(rows_to_channels(x), stage_, batch.net));
+    x = fp3_->forward(h, 0, torch::cat({features, xyz}, 0), x);
+    x = with_stage_feature(x.unsqueeze(0), stage_, batch.net).squeeze(0);
     x = torch::dropout(head_.forward(x), 0.5, is_training());
-    x = torch::relu(torch::nn::functional::linear(x, conv2_->weight.flatten(1), conv2_->bias));
-    return x.view({1, -1});
+    return torch::relu(pointwise_conv(x, conv2_->weight, conv2_->bias));  // [1, N]
   }
 
  private:
