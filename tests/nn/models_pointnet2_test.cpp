@@ -184,6 +184,32 @@ TEST(PointNet2Models, PackedBatchEqualsSeparateMeshes) {
   }
 }
 
+TEST(PointNet2Models, GradientsReachEveryParameter) {
+  // The 1x1 convolutions call oneDNN directly: its autograd must reach every layer.
+  for (const std::string model : {"pointnet2-ssg", "pointnet2-msg", "sal3d"}) {
+    SCOPED_TRACE(model);
+    torch::manual_seed(5);
+    const NetworkConfig config = config_for(model, "color", 0.25);
+    const SaliencyModel net = make_model(config);
+    {
+      torch::NoGradGuard no_grad;  // sal3d's output ReLU: keep outputs (and gradients) alive
+      for (auto& p : net->named_parameters())
+        if (p.key() == "conv2.bias") p.value().fill_(1.0);
+    }
+    net->train();
+    const torch::Tensor out = net->forward_batch(batch_of(sphere_inputs(), config));
+    out.square().mean().backward();
+    for (const auto& p : net->named_parameters()) {
+      SCOPED_TRACE(p.key());
+      ASSERT_TRUE(p.value().grad().defined());
+      EXPECT_TRUE(torch::isfinite(p.value().grad()).all().item<bool>());
+      // The untextured sphere has one colour: the stage encoder's BatchNorm scales get none.
+      if (p.key().rfind("stage.", 0) != 0)
+        EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0);
+    }
+  }
+}
+
 std::vector<double> read_column(const std::string& path) {
   std::ifstream f(path);
   EXPECT_TRUE(f.good()) << path;
