@@ -140,6 +140,28 @@ TEST(PointNet2Models, ParameterCountsAreTheReferences) {
   }
 }
 
+TEST(PointNet2Models, XyzOnlyInputsDropTheNormalChannels) {
+  // point_features "xyz" (C = 3): the first convolution of each sa1 branch takes 3 fewer inputs,
+  // and sal3d's last feature propagation gets xyz alone as its skip (3 fewer inputs again).
+  const std::vector<std::pair<std::string, int64_t>> cases = {
+      {"pointnet2-ssg", 966625 - 3 * 32},
+      {"pointnet2-msg", 1881577 - 3 * 16 - 3 * 32},
+      {"sal3d", 1398913 - 3 * 64 - 3 * 128}};
+  for (const auto& [model, count] : cases) {
+    SCOPED_TRACE(model);
+    NetworkConfig config = config_for(model);
+    config.point_features = "xyz";
+    EXPECT_EQ(count_trainable_parameters(*make_model(config)), count);
+    config.width = 0.25;
+    const SaliencyModel net = make_model(config);
+    net->eval();
+    torch::NoGradGuard no_grad;
+    const torch::Tensor out = net->forward_batch(batch_of(sphere_inputs(), config));
+    ASSERT_EQ(out.sizes(), (std::vector<int64_t>{1, 1280}));
+    EXPECT_TRUE(torch::isfinite(out).all().item<bool>());
+  }
+}
+
 TEST(PointNet2Models, StageFeatureJoinsBeforeTheHead) {
   // At "color" the shared stage module adds its encoder and 64 input channels to conv1.
   for (const CountCase& c : count_cases()) {
