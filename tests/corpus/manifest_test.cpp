@@ -114,13 +114,14 @@ TEST(Corpus, EveryAssetIsCreditedInThirdParty) {
       test::read_text(std::string(TEXSAL_SOURCE_DIR) + "/THIRD_PARTY.md");
   ASSERT_FALSE(third_party.empty()) << "THIRD_PARTY.md is missing";
   // An asset: a model folder meshes/<collection>/<model>/, a mesh file directly in a collection
-  // (meshes/derived/X.glb), or reference/<name>/. A collection's own license texts are not assets.
+  // (meshes/derived/X.glb), reference/<name>/ or models/<model>/ (the comparison models'
+  // weight-compatibility vectors). A collection's own license texts are not assets.
   std::set<std::string> assets;
   for (const auto& [rel, row] : read_manifest()) {
     std::vector<std::string> parts;
     for (const auto& part : fs::path(rel)) parts.push_back(part.string());
-    if (parts[0] == "reference" && parts.size() >= 3) {
-      assets.insert("reference/" + parts[1] + "/");
+    if ((parts[0] == "reference" || parts[0] == "models") && parts.size() >= 3) {
+      assets.insert(parts[0] + "/" + parts[1] + "/");
     } else if (parts[0] == "meshes" && parts.size() >= 4) {
       assets.insert("meshes/" + parts[1] + "/" + parts[2] + "/");
     } else if (parts[0] == "meshes" && parts.size() == 3) {
@@ -128,7 +129,7 @@ TEST(Corpus, EveryAssetIsCreditedInThirdParty) {
       if (ext == ".obj" || ext == ".gltf" || ext == ".glb") assets.insert(rel);
     } else {
       ADD_FAILURE() << "tests/data/" << rel
-                    << ": outside meshes/<collection>/ and reference/<name>/";
+                    << ": outside meshes/<collection>/, reference/<name>/ and models/<model>/";
     }
   }
   EXPECT_GE(assets.size(), 15u);
