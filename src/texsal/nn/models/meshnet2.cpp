@@ -1,8 +1,468 @@
-// Placeholder until the model is written: every entry point says so.
+// MeshNet++ (Singh et al., "MeshNet++: A Network with a Face", ACM MM 2021) as published in
+// VimsLab/MeshNet2 (models/MeshNet2.py, layers.py, pseduo_layers.py, structural_descriptor.py,
+// spatial_descriptor.py, commit 3814648; its configuration: 64 kernels, ConvSurface 'Weighted'
+// with 4 samples per ring neighbour, MeshBlock blocks [3, 4, 4]), pool_rate 1 (every face kept:
+// texsal needs one value per face), with texsal's per-face head in place of its max pool and
+// classifier.
+//
+// Layers, with the reference's parameter names:
+//  - point_descriptor / normal_descriptor: 1x1 conv 3 -> 64, BN, ReLU on centres / normals;
+//  - conv_surface_1/2/3 (rings 1, 2, 3): S = 12 / 24 / 48 samples on the ring's faces, one point
+//    per sample at fixed barycentric weights; the unit direction from the face centre to each
+//    point, dotted with 64 learnable directions (`directions` [3,64], normalised per column),
+//    max over the samples, BN, ReLU;
+//  - mesh_block_1 (ring 1): 3 dense blocks meshblock1..3 of ConvFace(in -> 128) and
+//    ConvFace(128 -> 64), each block's output appended to its input; ConvFace sums the ring
+//    neighbours' features only (the reference builds the sum with the face itself, then uses the
+//    neighbours-only sum: reproduced), then 1x1 conv, BN, ReLU;
+//  - max over the face and its ring 1; mesh_block_2 (ring 2, 4 blocks denselayer1..4 of
+//    PsuedoConvFace, whose sum includes the face itself); max over the face and ring 2;
+//    mesh_block_3 (ring 3, 4 blocks) -> 1024 channels per face;
+//  - "stage" (StageFeature) and "head": Conv1d C->256, BN, ReLU, Conv1d 256->64, BN, ReLU,
+//    Conv1d 64->1 (indices 0..6), C = 1024 + the stage's channels; raw output, no sigmoid.
+// Trainable parameters at width 1, geometry stage: 768 (descriptors) + 960 (ConvSurface) +
+// 173,760 + 346,368 + 477,440 (blocks) = 999,296, + head 279,553 = 1,278,849.
+//
+// The reference's random choices are per-mesh preprocessing here (prepare_meshnet2, MeshNet2Prep):
+// its ConvSurface draws, at every forward, 3|ring| samples of the ring's faces with probability
+// proportional to their perimeter and appends the ring itself (so each neighbour is sampled at
+// least once), and holds per face index fixed random barycentric weights alpha, beta, gamma
+// (uniform on the triangle: 1 - sqrt(r1), sqrt(r1)(1 - r2), sqrt(r1) r2) as
+// nn.Parameter(requires_grad=False) of size F x S each, in its state_dict as
+// conv_surface_n.alpha_beta_gamma_nonparam.{alpha,beta,gamma}. texsal draws both once per mesh
+// from a fixed generator seeded by the ring and the face index (the same mesh always gets the
+// same samples) and keeps them out of the model: they are neither parameters nor buffers, so a
+// reference state_dict loads once those keys are dropped. The sample points are stored as
+// (ring face, barycentric weights), and the directions computed in forward from the (possibly
+// rotated) centres and corners, so the samples do not depend on the mesh's orientation.
+//
+// Computed differently from the reference, same values (float rounding aside): ConvFace applies
+// its 1x1 conv before the neighbour sum (sum_k W x_k + b = W sum_k x_k + b), so the gather moves
+// 128 or 64 channels instead of up to 960; ring maxima and sums gather one ring slot at a time
+// (no [C,F,K] tensor); ConvSurface finds each maximum without gradient and recomputes the chosen
+// sample's dot product with gradient (the gradient of the reference's max).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <string>
+
 #include "texsal/mesh/error.h"
 #include "texsal/nn/model.h"
 
 namespace texsal::nn {
-SaliencyModel make_meshnet2(const NetworkConfig& c) { throw Error("model " + c.model + " is not built yet"); }
-std::shared_ptr<const ModelPrep> prepare_meshnet2(const NetworkInputs&, const NetworkConfig& c) { throw Error("model " + c.model + " is not built yet"); }
+
+namespace {
+
+namespace F = torch::nn::functional;
+using torch::nn::BatchNorm1d;
+using torch::nn::Conv1d;
+using torch::nn::Conv1dOptions;
+using torch::nn::ReLU;
+using torch::nn::Sequential;
+
+constexpr int kRingWidth[3] = {3, 6, 12};
+constexpr int kSamplesPerNeighbor = 4;  // the reference's num_samples_per_neighbor
+constexpr int kBlocks[3] = {3, 4, 4};   // the reference's MeshBlock blocks
+
+Sequential pointwise_mlp(int64_t in, int64_t out) {
+  return Sequential(Conv1d(Conv1dOptions(in, out, 1)), BatchNorm1d(out), ReLU());
+}
+
+// A 1x1 convolution of [1,C,N] by w [O,C,1] (+ b), through oneDNN, called directly, for float32
+// on CPU: at::conv1d hands 1x1 convolutions to its BLAS kernel when torch runs one thread, and this
+// machine's BLAS is the reference one (docs/network.md, "Threads"), about 10x slower.
+torch::Tensor conv1x1(const torch::Tensor& x, const torch::Tensor& w,
+                      const torch::Tensor& b = torch::Tensor()) {
+  if (x.is_cpu() && x.scalar_type() == torch::kFloat32 && at::hasMKLDNN()) {
+    const c10::optional<torch::Tensor> bias =
+        b.defined() ? c10::optional<torch::Tensor>(b) : c10::optional<torch::Tensor>();
+    return at::mkldnn_convolution(x.contiguous().unsqueeze(2), w.contiguous().unsqueeze(2), bias,
+                                  {0, 0}, {1, 1}, {1, 1}, 1)
+        .squeeze(2);
+  }
+  return torch::conv1d(x, w, b);
+}
+
+// A Sequential of 1x1 Conv1d, BatchNorm and ReLU layers, its convolutions through conv1x1.
+torch::Tensor run_pointwise(Sequential seq, torch::Tensor x) {
+  for (torch::nn::AnyModule& layer : *seq) {
+    if (const auto* conv = layer.ptr()->as<Conv1d>())
+      x = conv1x1(x, conv->weight, conv->bias);
+    else
+      x = layer.forward(x);
+  }
+  return x;
+}
+
+// texsal's per-face head of the comparison mesh models (indices 0..6).
+Sequential per_face_head(int64_t in, const NetworkConfig& c) {
+  const int64_t h1 = c.channels(256), h2 = c.channels(64);
+  return Sequential(Conv1d(Conv1dOptions(in, h1, 1)), BatchNorm1d(h1), ReLU(),
+                    Conv1d(Conv1dOptions(h1, h2, 1)), BatchNorm1d(h2), ReLU(),
+                    Conv1d(Conv1dOptions(h2, 1, 1)));
+}
+
+// ---- preprocessing ----------------------------------------------------------------------------
+
+// The per-mesh ring samples: for ring r, S_r = 4 x width samples per face, face-major; each a
+// face id (local to the mesh) and three barycentric weights over that face's corners.
+struct MeshNet2Prep : ModelPrep {
+  int64_t num_faces = 0;
+  std::array<std::vector<int64_t>, 3> sample_face;
+  std::array<std::vector<float>, 3> sample_weights;
+};
+
+// splitmix64: a fixed, platform-independent generator (std:: distributions are not).
+struct SplitMix64 {
+  uint64_t state;
+  uint64_t next() {
+    uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+};
+
+constexpr uint64_t kSampleSeed = 0x6D6573686E657432ull;  // "meshnet2"
+
+const std::vector<int64_t>& ring_of(const NetworkInputs& in, int r) {
+  return r == 0 ? in.ring_1 : r == 1 ? in.ring_2 : in.ring_3;
+}
+
+std::string ring_name(int r) {
+  return "ring_" + std::to_string(r + 1);
+}
+
+}  // namespace
+
+std::shared_ptr<const ModelPrep> prepare_meshnet2(const NetworkInputs& in, const NetworkConfig&) {
+  const int64_t nf = in.num_faces;
+  if (nf < 1) throw InvalidInputError("meshnet++ needs at least one face; the mesh has none");
+  if (static_cast<int64_t>(in.corners.size()) != 9 * nf)
+    throw InvalidInputError("meshnet++: the inputs hold " + std::to_string(in.corners.size()) +
+                            " corner values for " + std::to_string(nf) + " faces (need 9 each)");
+  for (int r = 0; r < 3; ++r) {
+    const std::vector<int64_t>& ring = ring_of(in, r);
+    if (static_cast<int64_t>(ring.size()) != kRingWidth[r] * nf)
+      throw InvalidInputError("meshnet++: " + ring_name(r) + " holds " +
+                              std::to_string(ring.size()) + " entries for " + std::to_string(nf) +
+                              " faces (need " + std::to_string(kRingWidth[r]) + " each)");
+    for (int64_t i = 0; i < static_cast<int64_t>(ring.size()); ++i)
+      if (ring[i] < 0 || ring[i] >= nf)
+        throw InvalidInputError("meshnet++: " + ring_name(r) + " of face " +
+                                std::to_string(i / kRingWidth[r]) + " names face " +
+                                std::to_string(ring[i]) + ", outside 0.." + std::to_string(nf - 1));
+  }
+  // A face whose ring holds only itself (an isolated triangle: texsal's rings stay on the face
+  // where a walk cannot go on) has no neighbour surface to sample.
+  for (int64_t f = 0; f < nf; ++f) {
+    for (int r = 0; r < 3; ++r) {
+      const int64_t* row = ring_of(in, r).data() + f * kRingWidth[r];
+      if (std::all_of(row, row + kRingWidth[r], [&](int64_t g) { return g == f; }))
+        throw InvalidInputError("meshnet++ cannot use face " + std::to_string(f) + ": its " +
+                                ring_name(r) +
+                                " holds only the face itself (it shares no edge "
+                                "with another face: an isolated triangle), so its surface "
+                                "convolution has no neighbour faces to sample; remove isolated "
+                                "faces");
+    }
+  }
+
+  std::vector<double> perimeter(static_cast<size_t>(nf));
+  for (int64_t f = 0; f < nf; ++f) {
+    const float* k = in.corners.data() + 9 * f;
+    double p = 0;
+    for (int a = 0; a < 3; ++a) {
+      const int b = (a + 1) % 3;
+      const double dx = double(k[3 * a]) - k[3 * b], dy = double(k[3 * a + 1]) - k[3 * b + 1],
+                   dz = double(k[3 * a + 2]) - k[3 * b + 2];
+      p += std::sqrt(dx * dx + dy * dy + dz * dz);
+    }
+    perimeter[f] = p;
+  }
+
+  auto prep = std::make_shared<MeshNet2Prep>();
+  prep->num_faces = nf;
+  for (int r = 0; r < 3; ++r) {
+    const int w = kRingWidth[r], s = kSamplesPerNeighbor * w;
+    const std::vector<int64_t>& ring = ring_of(in, r);
+    std::vector<int64_t>& faces = prep->sample_face[r];
+    std::vector<float>& weights = prep->sample_weights[r];
+    faces.resize(static_cast<size_t>(nf * s));
+    weights.resize(static_cast<size_t>(nf * s * 3));
+    std::vector<double> cumulative(static_cast<size_t>(w));
+    for (int64_t f = 0; f < nf; ++f) {
+      SplitMix64 rng{kSampleSeed ^ (static_cast<uint64_t>(r) << 56) ^ static_cast<uint64_t>(f)};
+      const int64_t* row = ring.data() + f * w;
+      double total = 0;
+      for (int j = 0; j < w; ++j) cumulative[j] = total += perimeter[row[j]];
+      int64_t* out = faces.data() + f * s;
+      // (s - w) draws by perimeter (uniform if the ring's faces all have zero perimeter), then
+      // the ring itself, as the reference orders them.
+      for (int q = 0; q < s - w; ++q) {
+        const double u = rng.uniform();
+        int j = 0;
+        if (total > 0) {
+          j = static_cast<int>(std::upper_bound(cumulative.begin(), cumulative.end(), u * total) -
+                               cumulative.begin());
+          j = std::min(j, w - 1);
+        } else {
+          j = std::min(static_cast<int>(u * w), w - 1);
+        }
+        out[q] = row[j];
+      }
+      for (int j = 0; j < w; ++j) out[s - w + j] = row[j];
+      float* bw = weights.data() + f * s * 3;
+      for (int q = 0; q < s; ++q) {
+        const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
+        bw[3 * q] = static_cast<float>(1.0 - r1);
+        bw[3 * q + 1] = static_cast<float>(r1 * (1.0 - r2));
+        bw[3 * q + 2] = static_cast<float>(r1 * r2);
+      }
+    }
+  }
+  return prep;
+}
+
+namespace {
+
+// ---- the reference's modules ----------------------------------------------------------------
+
+class ConvSurfaceImpl : public torch::nn::Module {
+ public:
+  ConvSurfaceImpl(int64_t num_samples, int64_t num_kernel) {
+    const double bound = 1.0 / std::sqrt(static_cast<double>(num_samples * num_kernel));
+    directions =
+        register_parameter("directions", torch::empty({3, num_kernel}).uniform_(-bound, bound));
+    bn = register_module("bn", BatchNorm1d(num_kernel));
+  }
+
+  // centers [1,3,N], corners [1,9,N]; faces [N*S] packed sample face ids, weights [N*S,3].
+  torch::Tensor forward(const torch::Tensor& centers, const torch::Tensor& corners,
+                        const torch::Tensor& faces, const torch::Tensor& weights) {
+    const int64_t n = centers.size(2), s = faces.size(0) / n, m = directions.size(1);
+    torch::Tensor dir;  // [N,S,3] unit directions from the face centre to its samples
+    {
+      torch::NoGradGuard no_grad;
+      const torch::Tensor c = centers[0].t();  // [N,3]
+      torch::Tensor p = c.index_select(0, faces);
+      for (int k = 0; k < 3; ++k)
+        p = p + weights.select(1, k).unsqueeze(1) *
+                    corners[0].narrow(0, 3 * k, 3).t().index_select(0, faces);
+      dir = p.view({n, s, 3}) - c.unsqueeze(1);
+      dir = dir / dir.norm(2, -1, true).clamp_min(1e-12);  // F.normalize
+    }
+    const torch::Tensor u = F::normalize(directions, F::NormalizeFuncOptions().p(2).dim(0));
+    // The sample of the maximum per (kernel, face), without gradient: S 1x1 convolutions.
+    torch::Tensor best_index;
+    {
+      torch::NoGradGuard no_grad;
+      const torch::Tensor by_sample = dir.permute({1, 2, 0}).contiguous();  // [S,3,N]
+      const torch::Tensor kernel = u.detach().t().unsqueeze(-1);            // [M,3,1]
+      torch::Tensor best;
+      best_index = torch::zeros({m, n}, dir.options().dtype(torch::kLong));
+      for (int64_t q = 0; q < s; ++q) {
+        const torch::Tensor dot = conv1x1(by_sample[q].unsqueeze(0), kernel)[0];  // [M,N]
+        if (q == 0) {
+          best = dot;
+          continue;
+        }
+        const torch::Tensor better = dot > best;
+        best = torch::where(better, dot, best);
+        best_index.masked_fill_(better, q);
+      }
+    }
+    // The maximum again, with the gradient of the reference's max: dot of the chosen direction.
+    const torch::Tensor rows =
+        (torch::arange(n, best_index.options()).unsqueeze(0) * s + best_index).reshape({-1});
+    const torch::Tensor chosen = dir.view({n * s, 3}).index_select(0, rows).view({m, n, 3});
+    const torch::Tensor feature = (chosen * u.t().unsqueeze(1)).sum(-1);  // [M,N]
+    return torch::relu(bn->forward(feature.unsqueeze(0)));
+  }
+
+  torch::Tensor directions;
+  BatchNorm1d bn{nullptr};
+};
+TORCH_MODULE(ConvSurface);
+
+// ConvFace / PsuedoConvFace: 1x1 conv, BN, ReLU of the sum of the ring neighbours' features
+// (and the face's own when `with_self`). ring_slots: [K,N] packed face ids, one row per slot.
+class ConvFaceImpl : public torch::nn::Module {
+ public:
+  ConvFaceImpl(int64_t in, int64_t out, bool with_self)
+      : with_self_(with_self), conv_(Conv1dOptions(in, out, 1)), bn_(out) {
+    concat_mlp = register_module("concat_mlp", Sequential(conv_, bn_, ReLU()));
+  }
+
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& ring_slots) {
+    const torch::Tensor y = conv1x1(x, conv_->weight);  // bias added once, after the sum
+    torch::Tensor sum = with_self_ ? y : torch::Tensor();
+    for (int64_t k = 0; k < ring_slots.size(0); ++k) {
+      const torch::Tensor g = y.index_select(2, ring_slots[k]);
+      sum = sum.defined() ? sum + g : g;
+    }
+    sum = sum + conv_->bias.view({1, -1, 1});
+    return torch::relu(bn_->forward(sum));
+  }
+
+  Sequential concat_mlp{nullptr};
+
+ private:
+  bool with_self_;
+  Conv1d conv_;  // concat_mlp's 0 and 1
+  BatchNorm1d bn_;
+};
+TORCH_MODULE(ConvFace);
+
+// ConvFaceBlock / PsuedoConvFaceBlock: in -> 128 -> growth, appended to the input.
+class DenseBlockImpl : public torch::nn::Module {
+ public:
+  DenseBlockImpl(int64_t in, int64_t mid, int64_t growth, bool pseudo) {
+    const char* n1 = pseudo ? "pconv_face_1" : "conv_face_1";
+    const char* n2 = pseudo ? "pconv_face_2" : "conv_face_2";
+    first = register_module(n1, ConvFace(in, mid, pseudo));
+    second = register_module(n2, ConvFace(mid, growth, pseudo));
+  }
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& ring_slots) {
+    return torch::cat({x, second->forward(first->forward(x, ring_slots), ring_slots)}, 1);
+  }
+  ConvFace first{nullptr}, second{nullptr};
+};
+TORCH_MODULE(DenseBlock);
+
+// MeshBlock (meshblock1..) / PsuedoMeshBlock (denselayer1..).
+class MeshBlockImpl : public torch::nn::Module {
+ public:
+  MeshBlockImpl(int64_t in, int64_t num_block, int64_t mid, int64_t growth, bool pseudo) {
+    for (int64_t i = 0; i < num_block; ++i) {
+      const std::string name = (pseudo ? "denselayer" : "meshblock") + std::to_string(i + 1);
+      blocks.push_back(register_module(name, DenseBlock(in, mid, growth, pseudo)));
+      in += growth;
+    }
+    out_channels = in;
+  }
+  torch::Tensor forward(torch::Tensor x, const torch::Tensor& ring_slots) {
+    for (DenseBlock& b : blocks) x = b->forward(x, ring_slots);
+    return x;
+  }
+  std::vector<DenseBlock> blocks;
+  int64_t out_channels = 0;
+};
+TORCH_MODULE(MeshBlock);
+
+// MaxPoolFaceFeature: the maximum over the face and its ring.
+torch::Tensor max_over_ring(const torch::Tensor& x, const torch::Tensor& ring_slots) {
+  torch::Tensor m = x;
+  for (int64_t k = 0; k < ring_slots.size(0); ++k)
+    m = torch::max(m, x.index_select(2, ring_slots[k]));
+  return m;
+}
+
+// PointDescriptor / NormalDescriptor: spatial_mlp = 1x1 conv 3 -> k, BN, ReLU.
+class DescriptorImpl : public torch::nn::Module {
+ public:
+  explicit DescriptorImpl(int64_t k) {
+    spatial_mlp = register_module("spatial_mlp", pointwise_mlp(3, k));
+  }
+  torch::Tensor forward(const torch::Tensor& x) { return run_pointwise(spatial_mlp, x); }
+  Sequential spatial_mlp{nullptr};
+};
+TORCH_MODULE(Descriptor);
+
+class MeshNet2Impl : public SaliencyModelImpl {
+ public:
+  explicit MeshNet2Impl(const NetworkConfig& c) {
+    const int64_t k = c.channels(64), ks = c.channels(64), mid = c.channels(128);
+    const int64_t growth = c.channels(64);
+    point_descriptor = register_module("point_descriptor", Descriptor(k));
+    normal_descriptor = register_module("normal_descriptor", Descriptor(k));
+    for (int r = 0; r < 3; ++r)
+      conv_surface[r] = register_module("conv_surface_" + std::to_string(r + 1),
+                                        ConvSurface(kSamplesPerNeighbor * kRingWidth[r], ks));
+    int64_t in = 2 * k + 3 * ks;
+    for (int b = 0; b < 3; ++b) {
+      mesh_block[b] = register_module("mesh_block_" + std::to_string(b + 1),
+                                      MeshBlock(in, kBlocks[b], mid, growth, b > 0));
+      in = mesh_block[b]->out_channels;
+    }
+    stage = register_module("stage", StageFeature(c));
+    head = register_module("head", per_face_head(in + stage->channels(), c));
+  }
+
+  torch::Tensor forward_batch(const ModelBatch& batch) override {
+    const NetInputs& in = batch.net;
+    const int64_t n = in.centers.size(2);
+    std::array<torch::Tensor, 3> faces, weights;
+    packed_samples(batch, n, faces, weights);
+    const std::array<torch::Tensor, 3> rings = {in.ring_1[0].t().contiguous(),
+                                                in.ring_2[0].t().contiguous(),
+                                                in.ring_3[0].t().contiguous()};  // [K,N]
+    std::vector<torch::Tensor> parts = {point_descriptor->forward(in.centers)};
+    for (int r = 0; r < 3; ++r)
+      parts.push_back(conv_surface[r]->forward(in.centers, in.corners, faces[r], weights[r]));
+    parts.push_back(normal_descriptor->forward(in.normals));
+    torch::Tensor fea = torch::cat(parts, 1);  // the reference's order
+    fea = max_over_ring(mesh_block[0]->forward(fea, rings[0]), rings[0]);
+    fea = max_over_ring(mesh_block[1]->forward(fea, rings[1]), rings[1]);
+    fea = mesh_block[2]->forward(fea, rings[2]);  // [1,1024,N]
+    fea = with_stage_feature(fea, stage, in);
+    return run_pointwise(head, fea).squeeze(1);  // [1,N]
+  }
+
+  Descriptor point_descriptor{nullptr}, normal_descriptor{nullptr};
+  std::array<ConvSurface, 3> conv_surface = {nullptr, nullptr, nullptr};
+  std::array<MeshBlock, 3> mesh_block = {nullptr, nullptr, nullptr};
+  StageFeature stage{nullptr};
+  Sequential head{nullptr};
+
+ private:
+  // The meshes' samples, face ids offset to the packed batch.
+  static void packed_samples(const ModelBatch& batch, int64_t n,
+                             std::array<torch::Tensor, 3>& faces,
+                             std::array<torch::Tensor, 3>& weights) {
+    std::vector<int64_t> segments = batch.net.segments;
+    if (segments.empty()) segments.push_back(n);
+    if (batch.prep.size() != segments.size())
+      throw Error("meshnet++: the batch has " + std::to_string(segments.size()) + " meshes but " +
+                  std::to_string(batch.prep.size()) + " preprocessing records");
+    std::vector<const MeshNet2Prep*> preps;
+    for (size_t i = 0; i < segments.size(); ++i) {
+      const auto* p = dynamic_cast<const MeshNet2Prep*>(batch.prep[i].get());
+      if (!p || p->num_faces != segments[i])
+        throw Error("meshnet++: mesh " + std::to_string(i) +
+                    " of the batch lacks "
+                    "prepare_meshnet2's preprocessing for its " +
+                    std::to_string(segments[i]) + " faces");
+      preps.push_back(p);
+    }
+    for (int r = 0; r < 3; ++r) {
+      std::vector<torch::Tensor> f, w;
+      int64_t offset = 0;
+      for (size_t i = 0; i < preps.size(); ++i) {
+        const std::vector<int64_t>& ids = preps[i]->sample_face[r];
+        const std::vector<float>& bw = preps[i]->sample_weights[r];
+        f.push_back(torch::from_blob(const_cast<int64_t*>(ids.data()),
+                                     {static_cast<int64_t>(ids.size())}, torch::kLong) +
+                    offset);
+        w.push_back(torch::from_blob(const_cast<float*>(bw.data()),
+                                     {static_cast<int64_t>(bw.size() / 3), 3}, torch::kFloat32));
+        offset += segments[i];
+      }
+      if (offset != n)
+        throw Error("meshnet++: the batch's segments hold " + std::to_string(offset) +
+                    " faces, its tensors " + std::to_string(n));
+      faces[r] = torch::cat(f).to(batch.net.centers.device());
+      weights[r] = torch::cat(w).to(batch.net.centers.options());
+    }
+  }
+};
+
+}  // namespace
+
+SaliencyModel make_meshnet2(const NetworkConfig& config) {
+  return std::make_shared<MeshNet2Impl>(config);
+}
+
 }  // namespace texsal::nn
