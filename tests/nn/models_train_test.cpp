@@ -100,6 +100,10 @@ struct Case {
   std::string model, stage;
 };
 
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.model << " at the " << c.stage << " stage";
+}
+
 std::string case_name(const testing::TestParamInfo<Case>& info) {
   std::string n = info.param.model + "_" + info.param.stage;
   for (char& c : n)

@@ -184,8 +184,10 @@ std::vector<float> SaliencyPredictor::predict(const NetworkInputs& in) {
     PredictTimings& t = impl_->timings;
     t = PredictTimings{};
     t.to_tensors = seconds_since(start);
+    // A saliency map is >= 0: the comparison models' unbounded outputs are clamped at 0 (the
+    // trainer evaluates and writes them the same way).
     const torch::Tensor out =
-        impl_->model->forward_batch(b).reshape({f}).to(torch::kCPU).contiguous();
+        impl_->model->forward_batch(b).reshape({f}).clamp_min(0).to(torch::kCPU).contiguous();
     std::vector<float> values(out.data_ptr<float>(), out.data_ptr<float>() + f);
     t.total = seconds_since(start);
     return values;

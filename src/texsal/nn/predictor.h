@@ -56,7 +56,8 @@ class SaliencyPredictor {
   SaliencyPredictor(SaliencyPredictor&&) noexcept;
   SaliencyPredictor& operator=(SaliencyPredictor&&) noexcept;
 
-  /// One value per face, in the mesh's face order ((0,1) for texmeshnet). InvalidInputError when
+  /// One value per face, in the mesh's face order: (0,1) for texmeshnet, the comparison models'
+  /// outputs clamped at 0 (a saliency map is non-negative). InvalidInputError when
   /// the model's preprocessing cannot take the mesh (saying why).
   std::vector<float> predict(const NetworkInputs& inputs);
 

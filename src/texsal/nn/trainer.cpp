@@ -435,7 +435,11 @@ struct Run {
     ModelBatch b = make_batch({&s}, {prep}, o.network, o.texture_normalization == "imagenet",
                               nullptr, nullptr);
     if (!device.is_cpu()) b.net = b.net.to(device);
-    const torch::Tensor out = net->forward_batch(b).reshape({-1}).to(torch::kCPU).contiguous();
+    torch::Tensor out = net->forward_batch(b).reshape({-1}).to(torch::kCPU);
+    // A saliency map is >= 0 (the metrics require it): the comparison models' unbounded outputs
+    // are clamped at 0, as the predictor writes them.
+    if (o.network.model != "texmeshnet") out = out.clamp_min(0);
+    out = out.contiguous();
     return std::vector<float>(out.data_ptr<float>(), out.data_ptr<float>() + out.numel());
   }
 
