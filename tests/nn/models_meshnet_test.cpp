@@ -1,7 +1,8 @@
 // The mesh comparison models meshnet (iMoonLab/MeshNet) and meshnet++ (VimsLab/MeshNet2): parameter
 // counts of the reference codes, packed batches against single meshes, the fused layers' gradients
-// against finite differences, weight compatibility of meshnet with the reference code
-// (tests/data/models/meshnet/, written by tests/gen/gen_meshnet.py) and meshnet++'s preprocessing.
+// against finite differences, weight compatibility with the reference codes (tests/data/models/
+// meshnet/ and meshnet/meshnet2/, written by tests/gen/gen_meshnet.py) and meshnet++'s
+// preprocessing.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -305,6 +306,32 @@ TEST(MeshNet2Model, ParameterCountsAndNamesAreTheReferences) {
   EXPECT_EQ(shapes["mesh_block_3.denselayer4.pconv_face_1.concat_mlp.0.weight"],
             (Shape{128, 960, 1}));
   EXPECT_EQ(shapes["head.0.weight"], (Shape{256, 1024, 1}));
+}
+
+// The reference forward (VimsLab/MeshNet2, pool_rate 1) run by gen_meshnet.py on the samples
+// texsal's preprocessing draws (the script draws them the same way and hands them to the
+// reference's ConvSurface), so this checks every layer but the sampling itself.
+TEST(MeshNet2Model, ReferenceWeightsGiveTheReferenceOutputsOnTheSameSamples) {
+  const std::string dir = test::corpus_dir() + "/models/meshnet/meshnet2";
+  const std::string weights = test::gunzip_to_temp(dir + "/weights.pt.gz");
+  ASSERT_FALSE(weights.empty());
+  const NetworkInputs in = spot_reference_inputs();
+  const std::vector<float> expected = read_face_values(dir + "/expected.csv", in.num_faces);
+
+  const NetworkConfig config = config_for("meshnet++");
+  SaliencyModel net = make_model(config);
+  load_state_dict(*net, read_torch_state_dict(weights), weights, config.describe());
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor out =
+      net->forward_batch(single_mesh_batch(in, config, false, prepare_model_inputs(in, config)));
+  ASSERT_EQ(out.sizes(), (std::vector<int64_t>{1, in.num_faces}));
+  const torch::Tensor ref = torch::tensor(expected).unsqueeze(0);
+  const double diff = (out - ref).abs().max().item<double>();
+  std::printf("meshnet++ vs the reference on Spot (%lld faces): max abs %.3g (output std %.3g)\n",
+              static_cast<long long>(in.num_faces), diff, ref.std().item<double>());
+  EXPECT_LT(diff, 1e-4);
+  EXPECT_GT(ref.std().item<double>(), 0.1);
 }
 
 TEST(MeshNet2Model, PackedBatchEqualsMeshesRunAlone) {

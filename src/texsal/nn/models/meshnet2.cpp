@@ -125,6 +125,8 @@ struct SplitMix64 {
   double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
 };
 
+// The samples' stream per (ring, face). tests/gen/gen_meshnet.py (texsal_samples) draws the same
+// samples for the reference: a change to this draw needs new meshnet++ compatibility vectors.
 constexpr uint64_t kSampleSeed = 0x6D6573686E657432ull;  // "meshnet2"
 
 const std::vector<int64_t>& ring_of(const NetworkInputs& in, int r) {
