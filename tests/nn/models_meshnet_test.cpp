@@ -187,6 +187,41 @@ void expect_gradient_matches_differences(const std::string& model, const std::st
   EXPECT_LT(worst, 1e-6 * std::max(1.0, scale));
 }
 
+// Every parameter's gradient of a random projection of the eval-mode output in float32 (the
+// oneDNN convolutions with their own backward) against float64 (LibTorch's convolutions), same
+// weights: the largest difference per tensor, relative to the tensor's largest float64 gradient.
+void expect_float32_gradients_match_float64(const std::string& model) {
+  const NetworkConfig config = config_for(model, "geometry", 0.25);
+  const ModelBatch batch = batch_of(sphere_inputs(), config);
+  torch::manual_seed(6);
+  SaliencyModel net = make_model(config);
+  calibrate_running_stats(net, batch);
+  net->eval();
+  const torch::Tensor proj = torch::randn({1, sphere_inputs().num_faces});
+  std::map<std::string, torch::Tensor> grads[2];
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) net->to(torch::kFloat64);
+    const ModelBatch b = pass == 1 ? in_float64(batch) : batch;
+    net->zero_grad();
+    (net->forward_batch(b) * proj.to(b.net.centers.dtype())).sum().backward();
+    for (const auto& p : net->named_parameters(true))
+      grads[pass][p.key()] = p.value().grad().to(torch::kFloat64).clone();
+  }
+  double worst = 0;
+  std::string worst_name;
+  for (const auto& [name, g64] : grads[1]) {
+    const double scale = g64.abs().max().item<double>();
+    ASSERT_GT(scale, 0) << name;
+    const double d = (grads[0].at(name) - g64).abs().max().item<double>() / scale;
+    if (d > worst) worst = d, worst_name = name;
+  }
+  std::printf(
+      "%s float32 vs float64 gradients of %zu tensors: largest relative difference %.3g "
+      "(%s)\n",
+      model.c_str(), grads[1].size(), worst, worst_name.c_str());
+  EXPECT_LT(worst, 1e-4);
+}
+
 // ---- meshnet --------------------------------------------------------------------------------
 
 TEST(MeshNetModel, ParameterCountsAndNamesAreTheReferences) {
@@ -223,6 +258,10 @@ TEST(MeshNetModel, ParameterCountsAndNamesAreTheReferences) {
 
 TEST(MeshNetModel, PackedBatchEqualsMeshesRunAlone) {
   expect_packed_equals_separate("meshnet");
+}
+
+TEST(MeshNetModel, Float32GradientsMatchFloat64) {
+  expect_float32_gradients_match_float64("meshnet");
 }
 
 TEST(MeshNetModel, KernelCorrelationGradientMatchesDifferences) {
@@ -336,6 +375,10 @@ TEST(MeshNet2Model, ReferenceWeightsGiveTheReferenceOutputsOnTheSameSamples) {
 
 TEST(MeshNet2Model, PackedBatchEqualsMeshesRunAlone) {
   expect_packed_equals_separate("meshnet++");
+}
+
+TEST(MeshNet2Model, Float32GradientsMatchFloat64) {
+  expect_float32_gradients_match_float64("meshnet++");
 }
 
 TEST(MeshNet2Model, SurfaceConvolutionGradientMatchesDifferences) {
