@@ -43,7 +43,7 @@ MeshNet in eval mode has no random choice (the face mask of its forward is for t
 MeshNet++ has two, which texsal makes per-mesh preprocessing (prepare_meshnet2): the ring samples
 its ConvSurface draws by perimeter at every forward, and the barycentric sample weights it draws at
 construction. This script draws both exactly as texsal does (texsal_samples below, the same
-splitmix64 stream per ring and face) and hands them to the reference: the resampler returns
+splitmix64 streams per ring and face) and hands them to the reference: the resampler returns
 texsal's samples, and alpha, beta, gamma hold texsal's weights. The vertices the reference reads
 are centre + corner vector of each face (three per face). Apart from ReLU and maxima, continuous
 in their input, nothing else is decided.
@@ -52,6 +52,7 @@ import argparse
 import collections
 import copy
 import gzip
+import importlib.util
 import io
 import json
 import math
@@ -234,15 +235,31 @@ class MeshNetCase:
 # ---- MeshNet++ --------------------------------------------------------------------------------
 
 _MASK = (1 << 64) - 1
-_SAMPLE_SEED = 0x6D6573686E657432  # texsal's kSampleSeed ("meshnet2")
+_SLOT_SEED = 0x6D6573686E657432  # texsal's kSlotSeed ("meshnet2")
+_WEIGHT_SEED = 0x6261727963656E74  # texsal's kWeightSeed ("barycent")
+
+
+def _splitmix64(seed):
+    """texsal's SplitMix64 stream: a function returning uniforms in [0, 1)."""
+    state = seed
+
+    def uniform():
+        nonlocal state
+        state = (state + 0x9E3779B97F4A7C15) & _MASK
+        z = state
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK
+        return ((z ^ (z >> 31)) >> 11) * 2.0 ** -53
+
+    return uniform
 
 
 def texsal_samples(corners, ring, r):
-    """texsal's prepare_meshnet2 for ring r (0, 1, 2): 3|ring| draws of the ring's slots with
-    probability proportional to the faces' perimeters (float64, from the float32 corner vectors),
-    then the ring itself; per sample the barycentric weights 1 - sqrt(u1), sqrt(u1)(1 - u2),
-    sqrt(u1) u2 (float32), all from one splitmix64 stream seeded by (ring, face).
-    Returns face ids [F,S] and weights [F,S,3]."""
+    """texsal's samples of ring r (0, 1, 2), prepare_meshnet2 and barycentric_weights: per face,
+    3|ring| draws of the ring's slots with probability proportional to the faces' perimeters
+    (float64, from the float32 corner vectors), then the ring itself; per sample the barycentric
+    weights 1 - sqrt(u1), sqrt(u1)(1 - u2), sqrt(u1) u2 (float32). One splitmix64 stream per
+    (ring, face) for the slots, one for the weights. Returns face ids [F,S] and weights [F,S,3]."""
     nf, w = ring.shape
     s = 4 * w
     c = corners.astype(np.float64).reshape(nf, 3, 3)
@@ -253,16 +270,7 @@ def texsal_samples(corners, ring, r):
     ids = np.zeros((nf, s), np.int64)
     weights = np.zeros((nf, s, 3), np.float32)
     for f in range(nf):
-        state = _SAMPLE_SEED ^ (r << 56) ^ f
-
-        def uniform():
-            nonlocal state
-            state = (state + 0x9E3779B97F4A7C15) & _MASK
-            z = state
-            z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK
-            z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK
-            return ((z ^ (z >> 31)) >> 11) * 2.0 ** -53
-
+        uniform = _splitmix64(_SLOT_SEED ^ (r << 56) ^ f)
         row = ring[f]
         cumulative, total = [], 0.0
         for j in range(w):
@@ -276,6 +284,7 @@ def texsal_samples(corners, ring, r):
                 j = int(u * w)
             ids[f, q] = row[min(j, w - 1)]
         ids[f, s - w:] = row
+        uniform = _splitmix64(_WEIGHT_SEED ^ (r << 56) ^ f)
         for q in range(s):
             r1 = math.sqrt(uniform())
             r2 = uniform()
@@ -306,19 +315,18 @@ class _Stub(types.ModuleType):
 class MeshNet2Case:
     feature_of = "mesh_block_3"
     dropped = ("classifier.",) + tuple(n + ".alpha_beta_gamma_nonparam." for n in SURFACES)
-    notes = ("pool_rate 1; the ring samples and barycentric weights are texsal's "
-             "(prepare_meshnet2's splitmix64 streams), handed to the reference's ConvSurface; its "
-             "frozen alpha/beta/gamma are not in weights.pt.gz (texsal keeps them as "
-             "preprocessing); vertices = centre + corner vector, three per face")
+    notes = ("pool_rate 1; the ring samples and barycentric weights are texsal's (the splitmix64 "
+             "streams of prepare_meshnet2 and barycentric_weights), handed to the reference's "
+             "ConvSurface; its frozen alpha/beta/gamma are not in weights.pt.gz (texsal draws "
+             "them per face index, outside the model); vertices = centre + corner vector, three "
+             "per face")
     code = ("models/MeshNet2.py MeshNet2(cfg, num_faces=5856, num_cls=2, pool_rate=1) with "
             "config/*.yaml's model section; eval mode; the per-face feature is mesh_block_3's "
             "output")
     inputs_used = "reference/spot/inputs/{centers,corners,normals,ring_1,ring_2,ring_3}.npy.gz"
 
     def __init__(self, reference_dir):
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
+        if importlib.util.find_spec("matplotlib") is None:
             for n in ("matplotlib", "matplotlib.pyplot", "matplotlib.gridspec", "mpl_toolkits",
                       "mpl_toolkits.axes_grid1", "mpl_toolkits.mplot3d"):
                 sys.modules.setdefault(n, _Stub(n))

@@ -23,18 +23,19 @@
 // Trainable parameters at width 1, geometry stage: 768 (descriptors) + 960 (ConvSurface) +
 // 173,760 + 346,368 + 477,440 (blocks) = 999,296, + head 279,553 = 1,278,849.
 //
-// The reference's random choices are per-mesh preprocessing here (prepare_meshnet2, MeshNet2Prep):
-// its ConvSurface draws, at every forward, 3|ring| samples of the ring's faces with probability
-// proportional to their perimeter and appends the ring itself (so each neighbour is sampled at
-// least once), and holds per face index fixed random barycentric weights alpha, beta, gamma
-// (uniform on the triangle: 1 - sqrt(r1), sqrt(r1)(1 - r2), sqrt(r1) r2) as
-// nn.Parameter(requires_grad=False) of size F x S each, in its state_dict as
-// conv_surface_n.alpha_beta_gamma_nonparam.{alpha,beta,gamma}. texsal draws both once per mesh
-// from a fixed generator seeded by the ring and the face index (the same mesh always gets the
-// same samples) and keeps them out of the model: they are neither parameters nor buffers, so a
-// reference state_dict loads once those keys are dropped. The sample points are stored as
-// (ring face, barycentric weights), and the directions computed in forward from the (possibly
-// rotated) centres and corners, so the samples do not depend on the mesh's orientation.
+// The reference's two random choices are fixed draws here. Its ConvSurface draws, at every forward,
+// 3|ring| samples of the ring's faces with probability proportional to their perimeter and appends
+// the ring itself (so each neighbour is sampled at least once), and holds per face index fixed
+// random barycentric weights alpha, beta, gamma (uniform on the triangle: 1 - sqrt(r1), sqrt(r1)(1
+// - r2), sqrt(r1) r2) as nn.Parameter(requires_grad=False) of size F x S each, in its state_dict as
+// conv_surface_n.alpha_beta_gamma_nonparam.{alpha,beta,gamma}. texsal draws both from fixed
+// generators seeded by the ring and the face index, and keeps them out of the model (neither
+// parameters nor buffers, so a reference state_dict loads once those keys are dropped): the drawn
+// ring slots once per mesh (prepare_meshnet2; the same mesh always gets the same samples, 63 bytes
+// per face), the barycentric weights per face index as the reference holds them, recomputed in
+// each forward. The directions are computed in forward from the (possibly rotated) centres and
+// corners, so the samples do not depend on the mesh's orientation. A face whose ring holds only
+// itself (an isolated triangle) is refused by index.
 //
 // Computed differently from the reference, same values (float rounding aside): ConvFace applies
 // its 1x1 conv before the neighbour sum (sum_k W x_k + b = W sum_k x_k + b), so the gather moves
@@ -47,6 +48,8 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+
+#include <ATen/Parallel.h>
 
 #include "texsal/mesh/error.h"
 #include "texsal/nn/model.h"
@@ -142,12 +145,13 @@ Sequential per_face_head(int64_t in, const NetworkConfig& c) {
 
 // ---- preprocessing ----------------------------------------------------------------------------
 
-// The per-mesh ring samples: for ring r, S_r = 4 x width samples per face, face-major; each a
-// face id (local to the mesh) and three barycentric weights over that face's corners.
+// The per-mesh ring samples, compact (the trainer keeps one per training mesh): for ring r of
+// width w, the 3w slots drawn by perimeter per face (indices into the face's ring row, face-major).
+// Each face's S = 4w samples are these slots, then slots 0..w-1 (the ring itself); their face ids
+// come from the ring rows in forward, their barycentric weights from barycentric_weights().
 struct MeshNet2Prep : ModelPrep {
   int64_t num_faces = 0;
-  std::array<std::vector<int64_t>, 3> sample_face;
-  std::array<std::vector<float>, 3> sample_weights;
+  std::array<std::vector<uint8_t>, 3> drawn_slots;
 };
 
 // splitmix64: a fixed, platform-independent generator (std:: distributions are not).
@@ -162,9 +166,33 @@ struct SplitMix64 {
   double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
 };
 
-// The samples' stream per (ring, face). tests/gen/gen_meshnet.py (texsal_samples) draws the same
-// samples for the reference: a change to this draw needs new meshnet++ compatibility vectors.
-constexpr uint64_t kSampleSeed = 0x6D6573686E657432ull;  // "meshnet2"
+// One stream per (ring, face) for the drawn slots and one for the barycentric weights.
+// tests/gen/gen_meshnet.py (texsal_samples) draws the same samples for the reference: a change to
+// these draws needs new meshnet++ compatibility vectors.
+constexpr uint64_t kSlotSeed = 0x6D6573686E657432ull;    // "meshnet2"
+constexpr uint64_t kWeightSeed = 0x6261727963656E74ull;  // "barycent"
+
+SplitMix64 stream(uint64_t seed, int r, int64_t face) {
+  return SplitMix64{seed ^ (static_cast<uint64_t>(r) << 56) ^ static_cast<uint64_t>(face)};
+}
+
+// The reference's AlphaBetaGamma, per face index as there (not per mesh): ring r's S samples of
+// faces 0..nf-1, uniform on the triangle, (1 - sqrt(u1), sqrt(u1)(1 - u2), sqrt(u1) u2) each, into
+// out[nf * S * 3].
+void barycentric_weights(int r, int64_t nf, int s, float* out) {
+  at::parallel_for(0, nf, 1024, [&](int64_t begin, int64_t end) {
+    for (int64_t f = begin; f < end; ++f) {
+      SplitMix64 rng = stream(kWeightSeed, r, f);
+      float* bw = out + f * s * 3;
+      for (int q = 0; q < s; ++q) {
+        const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
+        bw[3 * q] = static_cast<float>(1.0 - r1);
+        bw[3 * q + 1] = static_cast<float>(r1 * (1.0 - r2));
+        bw[3 * q + 2] = static_cast<float>(r1 * r2);
+      }
+    }
+  });
+}
 
 const std::vector<int64_t>& ring_of(const NetworkInputs& in, int r) {
   return r == 0 ? in.ring_1 : r == 1 ? in.ring_2 : in.ring_3;
@@ -225,40 +253,24 @@ std::shared_ptr<const ModelPrep> prepare_meshnet2(const NetworkInputs& in, const
   auto prep = std::make_shared<MeshNet2Prep>();
   prep->num_faces = nf;
   for (int r = 0; r < 3; ++r) {
-    const int w = kRingWidth[r], s = kSamplesPerNeighbor * w;
+    const int w = kRingWidth[r], drawn = (kSamplesPerNeighbor - 1) * w;
     const std::vector<int64_t>& ring = ring_of(in, r);
-    std::vector<int64_t>& faces = prep->sample_face[r];
-    std::vector<float>& weights = prep->sample_weights[r];
-    faces.resize(static_cast<size_t>(nf * s));
-    weights.resize(static_cast<size_t>(nf * s * 3));
+    std::vector<uint8_t>& slots = prep->drawn_slots[r];
+    slots.resize(static_cast<size_t>(nf * drawn));
     std::vector<double> cumulative(static_cast<size_t>(w));
     for (int64_t f = 0; f < nf; ++f) {
-      SplitMix64 rng{kSampleSeed ^ (static_cast<uint64_t>(r) << 56) ^ static_cast<uint64_t>(f)};
+      SplitMix64 rng = stream(kSlotSeed, r, f);
       const int64_t* row = ring.data() + f * w;
       double total = 0;
       for (int j = 0; j < w; ++j) cumulative[j] = total += perimeter[row[j]];
-      int64_t* out = faces.data() + f * s;
-      // (s - w) draws by perimeter (uniform if the ring's faces all have zero perimeter), then
-      // the ring itself, as the reference orders them.
-      for (int q = 0; q < s - w; ++q) {
+      // By perimeter (uniformly if the ring's faces all have zero perimeter).
+      for (int q = 0; q < drawn; ++q) {
         const double u = rng.uniform();
-        int j = 0;
-        if (total > 0) {
-          j = static_cast<int>(std::upper_bound(cumulative.begin(), cumulative.end(), u * total) -
-                               cumulative.begin());
-          j = std::min(j, w - 1);
-        } else {
-          j = std::min(static_cast<int>(u * w), w - 1);
-        }
-        out[q] = row[j];
-      }
-      for (int j = 0; j < w; ++j) out[s - w + j] = row[j];
-      float* bw = weights.data() + f * s * 3;
-      for (int q = 0; q < s; ++q) {
-        const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
-        bw[3 * q] = static_cast<float>(1.0 - r1);
-        bw[3 * q + 1] = static_cast<float>(r1 * (1.0 - r2));
-        bw[3 * q + 2] = static_cast<float>(r1 * r2);
+        const int j = total > 0 ? static_cast<int>(std::upper_bound(cumulative.begin(),
+                                                                    cumulative.end(), u * total) -
+                                                   cumulative.begin())
+                                : static_cast<int>(u * w);
+        slots[f * drawn + q] = static_cast<uint8_t>(std::min(j, w - 1));
       }
     }
   }
@@ -457,16 +469,19 @@ class MeshNet2Impl : public SaliencyModelImpl {
   Sequential head{nullptr};
 
  private:
-  // The meshes' samples, face ids offset to the packed batch.
+  // The meshes' samples: packed face ids [N*S] (from the packed ring rows) and barycentric
+  // weights [N*S,3] per ring.
   static void packed_samples(const ModelBatch& batch, int64_t n,
                              std::array<torch::Tensor, 3>& faces,
                              std::array<torch::Tensor, 3>& weights) {
-    std::vector<int64_t> segments = batch.net.segments;
+    const NetInputs& in = batch.net;
+    std::vector<int64_t> segments = in.segments;
     if (segments.empty()) segments.push_back(n);
     if (batch.prep.size() != segments.size())
       throw Error("meshnet++: the batch has " + std::to_string(segments.size()) + " meshes but " +
                   std::to_string(batch.prep.size()) + " preprocessing records");
     std::vector<const MeshNet2Prep*> preps;
+    int64_t total = 0;
     for (size_t i = 0; i < segments.size(); ++i) {
       const auto* p = dynamic_cast<const MeshNet2Prep*>(batch.prep[i].get());
       if (!p || p->num_faces != segments[i])
@@ -475,25 +490,33 @@ class MeshNet2Impl : public SaliencyModelImpl {
                     "prepare_meshnet2's preprocessing for its " +
                     std::to_string(segments[i]) + " faces");
       preps.push_back(p);
+      total += segments[i];
     }
+    if (total != n)
+      throw Error("meshnet++: the batch's segments hold " + std::to_string(total) +
+                  " faces, its tensors " + std::to_string(n));
+    const std::array<const torch::Tensor*, 3> ring_rows = {&in.ring_1, &in.ring_2, &in.ring_3};
     for (int r = 0; r < 3; ++r) {
-      std::vector<torch::Tensor> f, w;
+      const int w = kRingWidth[r], s = kSamplesPerNeighbor * w, drawn = s - w;
+      std::vector<uint8_t> slots;
+      slots.reserve(static_cast<size_t>(n * drawn));
+      std::vector<float> bw(static_cast<size_t>(n * s * 3));
       int64_t offset = 0;
       for (size_t i = 0; i < preps.size(); ++i) {
-        const std::vector<int64_t>& ids = preps[i]->sample_face[r];
-        const std::vector<float>& bw = preps[i]->sample_weights[r];
-        f.push_back(torch::from_blob(const_cast<int64_t*>(ids.data()),
-                                     {static_cast<int64_t>(ids.size())}, torch::kLong) +
-                    offset);
-        w.push_back(torch::from_blob(const_cast<float*>(bw.data()),
-                                     {static_cast<int64_t>(bw.size() / 3), 3}, torch::kFloat32));
+        const std::vector<uint8_t>& d = preps[i]->drawn_slots[r];
+        slots.insert(slots.end(), d.begin(), d.end());
+        barycentric_weights(r, segments[i], s, bw.data() + offset * s * 3);
         offset += segments[i];
       }
-      if (offset != n)
-        throw Error("meshnet++: the batch's segments hold " + std::to_string(offset) +
-                    " faces, its tensors " + std::to_string(n));
-      faces[r] = torch::cat(f).to(batch.net.centers.device());
-      weights[r] = torch::cat(w).to(batch.net.centers.options());
+      const torch::Tensor rows = torch::arange(n, torch::kLong).unsqueeze(1) * w;  // [N,1]
+      const torch::Tensor index = torch::cat(
+          {rows + torch::from_blob(slots.data(), {n, drawn}, torch::kUInt8).to(torch::kLong),
+           rows + torch::arange(w, torch::kLong).unsqueeze(0)},
+          1);  // [N,S] into the flattened ring rows
+      const torch::Tensor flat = ring_rows[r]->reshape({-1}).cpu();
+      faces[r] = flat.index_select(0, index.reshape({-1})).to(in.centers.device());
+      weights[r] = torch::from_blob(bw.data(), {n * s, 3}, torch::kFloat32)
+                       .to(in.centers.options(), /*non_blocking=*/false, /*copy=*/true);
     }
   }
 };
