@@ -1,7 +1,8 @@
 // Learning, not just running: two generated datasets whose ground truth is a known function of
 // the input, held-out test meshes, short CPU trainings (nn::train, the real trainer), test CC.
-//  - "curvature": bumpy spheres (random Gaussian bumps per mesh), target = |mean curvature| of the
-//    face (mesh/curvature.h), scaled per mesh to [0,1] at its 95th percentile; plain texture.
+//  - "curvature": bumpy spheres (random Gaussian bumps per mesh), target = the face's signed mean
+//    curvature (mesh/curvature.h) smoothed over its neighbours, scaled per mesh to [0,1] between
+//    its 5th and 95th percentiles; plain texture.
 //  - "texture": the same kind of shapes with textures of random hard-edged discs; target = the
 //    colour edge strength (Sobel of the luminance, blurred) at the face's UV centroid, which the
 //    geometry cannot tell.
@@ -10,6 +11,7 @@
 // test CC, SIM, KLD, SE, seconds) and a Markdown table at the end.
 //
 //   build/bench/learning_bench [epochs=40] [meshes=20] [runs=all: name,name,...] [dir=/tmp/...]
+//                              [threads=0]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -129,9 +131,31 @@ std::string make_dataset(const std::string& root, const std::string& kind, int n
     TexturedMesh m = bumpy_sphere(rng, 40 + 2 * (i % 4));
     std::vector<float> target(m.num_faces());
     if (kind == "curvature") {
+      // Signed mean curvature, smoothed over edge neighbours (8 passes): high on bump tops, low
+      // in dents and at bump feet; the sphere's own 1/r is a constant offset CC ignores.
       const Topology topo = build_topology(m);
       const Curvature c = compute_curvature(m, topo);
-      for (int f = 0; f < m.num_faces(); ++f) target[f] = std::abs(c.face_mean[f]);
+      std::vector<float> h = c.face_mean;
+      for (int pass = 0; pass < 8; ++pass) {
+        std::vector<float> next(h.size());
+        for (int f = 0; f < m.num_faces(); ++f) {
+          float sum = h[f];
+          int n = 1;
+          for (int k = 0; k < 3; ++k) {
+            const int32_t g = topo.edge_neighbors[3 * f + k];
+            if (g >= 0 && g != f) {
+              sum += h[g];
+              ++n;
+            }
+          }
+          next[f] = sum / n;
+        }
+        h.swap(next);
+      }
+      std::vector<float> sorted = h;
+      std::sort(sorted.begin(), sorted.end());
+      const float lo = sorted[sorted.size() / 20];
+      for (int f = 0; f < m.num_faces(); ++f) target[f] = std::max(0.f, h[f] - lo);
       m.images[0].name = "tex.png";
     } else {
       const std::vector<float> lum = disc_texture(rng, &m.images[0]);
@@ -168,6 +192,7 @@ int main(int argc, char** argv) {
   const std::string only = argc > 3 ? argv[3] : "all";
   const std::string dir =
       argc > 4 ? argv[4] : (fs::temp_directory_path() / "texsal_learning").string();
+  const int threads = argc > 5 ? std::atoi(argv[5]) : 0;
   const std::vector<Run> runs = {
       {"meshnet-geometry-curvature", "curvature", "meshnet", "geometry", 0.5},
       {"pointnet2-ssg-geometry-curvature", "curvature", "pointnet2-ssg", "geometry", 1.0},
@@ -193,7 +218,6 @@ int main(int argc, char** argv) {
     o.network.stage = r.stage;
     o.network.width = r.width;
     o.epochs = epochs;
-    o.batch_size = 4;
     o.lr = 3e-3;
     o.schedule = "cosine";
     o.cosine_t_max = epochs;
@@ -202,6 +226,8 @@ int main(int argc, char** argv) {
     o.validation_fraction = 0;
     o.checkpoint_every = 0;
     o.seed = 1;
+    o.threads = threads;
+    o.batch_size = 2;
     const auto start = std::chrono::steady_clock::now();
     nn::TrainResult res;
     try {
