@@ -16,7 +16,8 @@
 //    [B,3,64,F,4,4] broadcast (400 MB at 33k faces); memory O(64 F).
 //  - MeshConvolution's concat_mlp, a 1x1 Conv2d on [self, neighbour] pairs: W [self | nbr] is
 //    applied as W_self x + W_nbr x gathered at the neighbours (two 1x1 convolutions on F faces
-//    instead of one on 3F pairs of twice the width).
+//    instead of one on 3F pairs of twice the width), the neighbours gathered by GatherFaces, a
+//    loop per channel row.
 // Every layer is a 1x1 convolution through oneDNN, forward and backward (DnnConv1x1, also on one
 // thread), never a matmul.
 #include <ATen/Parallel.h>
@@ -118,6 +119,51 @@ Sequential per_face_head(int64_t in, const NetworkConfig& c) {
                     Conv1d(Conv1dOptions(h1, h2, 1)), BatchNorm1d(h2), ReLU(),
                     Conv1d(Conv1dOptions(h2, 1, 1)));
 }
+
+// out[c,j] = x[c, index[j]]: x [1,C,N], index [M] (packed face ids) -> [1,C,M], one pass per
+// channel row (the row stays in cache), in place of index_select along the face axis, which ATen
+// runs element by element. The backward adds each row's gradient back in index order. Both run in
+// parallel over channels, so results do not depend on the thread count.
+class GatherFaces : public torch::autograd::Function<GatherFaces> {
+ public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x,
+                               const torch::Tensor& index) {
+    const torch::Tensor in = x.contiguous(), idx = index.contiguous();
+    const int64_t c = in.size(1), n = in.size(2), m = idx.size(0);
+    torch::Tensor out = torch::empty({1, c, m}, in.options());
+    const int64_t* pi = idx.data_ptr<int64_t>();
+    AT_DISPATCH_FLOATING_TYPES(in.scalar_type(), "meshnet_gather_faces", [&] {
+      const scalar_t* px = in.data_ptr<scalar_t>();
+      scalar_t* po = out.data_ptr<scalar_t>();
+      at::parallel_for(0, c, 1, [&](int64_t begin, int64_t end) {
+        for (int64_t ch = begin; ch < end; ++ch)
+          for (int64_t j = 0; j < m; ++j) po[ch * m + j] = px[ch * n + pi[j]];
+      });
+    });
+    ctx->save_for_backward({idx});
+    ctx->saved_data["faces"] = n;
+    return out;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grad_out) {
+    const torch::Tensor idx = ctx->get_saved_variables()[0];
+    const int64_t n = ctx->saved_data["faces"].toInt();
+    const torch::Tensor g = grad_out[0].contiguous();
+    const int64_t c = g.size(1), m = g.size(2);
+    torch::Tensor gx = torch::zeros({1, c, n}, g.options());
+    const int64_t* pi = idx.data_ptr<int64_t>();
+    AT_DISPATCH_FLOATING_TYPES(g.scalar_type(), "meshnet_gather_faces_backward", [&] {
+      const scalar_t* pg = g.data_ptr<scalar_t>();
+      scalar_t* px = gx.data_ptr<scalar_t>();
+      at::parallel_for(0, c, 1, [&](int64_t begin, int64_t end) {
+        for (int64_t ch = begin; ch < end; ++ch)
+          for (int64_t j = 0; j < m; ++j) px[ch * n + pi[j]] += pg[ch * m + j];
+      });
+    });
+    return {gx, torch::Tensor()};
+  }
+};
 
 // FKC's response, fused: out[k,f] = sum over the face's 4 normals n_i (its own, then its three
 // edge neighbours') and kernel k's 4 unit vectors w_kj of exp(-c |n_i - w_kj|^2), / 16, with
@@ -326,7 +372,7 @@ class MeshConvolutionConcatImpl : public torch::nn::Module {
     const torch::Tensor w = pair_conv_->weight.squeeze(-1);  // [C, 2C, 1]
     const torch::Tensor b = pair_conv_->bias;
     const torch::Tensor self_part = conv1x1(structural, w.narrow(1, 0, c), b);  // [1,C,N]
-    const torch::Tensor nbr_part = conv1x1(structural, w.narrow(1, c, c)).index_select(2, nbr);
+    const torch::Tensor nbr_part = GatherFaces::apply(conv1x1(structural, w.narrow(1, c, c)), nbr);
     torch::Tensor t = self_part.unsqueeze(3) + nbr_part.view({1, c, n, 3});  // [1,C,N,3]
     t = torch::relu(pair_bn_->forward(t));
     t = std::get<0>(t.max(3));

@@ -39,10 +39,11 @@
 //
 // Computed differently from the reference, same values (float rounding aside): ConvFace applies
 // its 1x1 conv before the neighbour sum (sum_k W x_k + b = W sum_k x_k + b), so the gather moves
-// 128 or 64 channels instead of up to 960; ring maxima and sums gather one ring slot at a time
-// (no [C,F,K] tensor); ConvSurface finds each maximum without gradient and recomputes the chosen
-// sample's dot product with gradient (the gradient of the reference's max). Every 1x1 convolution
-// runs through oneDNN, forward and backward (DnnConv1x1, also on one thread), never a matmul.
+// 128 or 64 channels instead of up to 960; ring sums and maxima are fused loops per channel row
+// (RingSum, RingMax: no [C,F,K] tensor, one index per value kept for backward); ConvSurface finds
+// each maximum without gradient and recomputes the chosen sample's dot product with gradient (the
+// gradient of the reference's max). Every 1x1 convolution runs through oneDNN, forward and backward
+// (DnnConv1x1, also on one thread), never a matmul.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -142,6 +143,122 @@ Sequential per_face_head(int64_t in, const NetworkConfig& c) {
                     Conv1d(Conv1dOptions(h1, h2, 1)), BatchNorm1d(h2), ReLU(),
                     Conv1d(Conv1dOptions(h2, 1, 1)));
 }
+
+// ---- ring gathers ------------------------------------------------------------------------------
+//
+// The sums and maxima over a face's ring, [1,C,N] in and out, ring [N,K] (packed face ids): one
+// pass per channel row (the row of N values stays in cache) instead of K index_selects along the
+// face axis, which ATen runs element by element and which made them most of the forward (510 M
+// gathered values at 32,868 faces in the mesh blocks). Forward and backward run in parallel over
+// channels, each row in face order, so results do not depend on the thread count.
+
+// out[c,f] = (x[c,f] if with_self) + sum_k x[c, ring[f,k]], in that order.
+class RingSum : public torch::autograd::Function<RingSum> {
+ public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x,
+                               const torch::Tensor& ring, bool with_self) {
+    const torch::Tensor in = x.contiguous(), r = ring.contiguous();
+    const int64_t c = in.size(1), n = in.size(2), k = r.size(1);
+    torch::Tensor out = torch::empty_like(in);
+    const int64_t* pr = r.data_ptr<int64_t>();
+    AT_DISPATCH_FLOATING_TYPES(in.scalar_type(), "meshnet2_ring_sum", [&] {
+      const scalar_t* px = in.data_ptr<scalar_t>();
+      scalar_t* po = out.data_ptr<scalar_t>();
+      at::parallel_for(0, c, 1, [&](int64_t begin, int64_t end) {
+        for (int64_t ch = begin; ch < end; ++ch) {
+          const scalar_t* row = px + ch * n;
+          scalar_t* o = po + ch * n;
+          for (int64_t f = 0; f < n; ++f) {
+            scalar_t sum = with_self ? row[f] : scalar_t(0);
+            for (int64_t j = 0; j < k; ++j) sum += row[pr[f * k + j]];
+            o[f] = sum;
+          }
+        }
+      });
+    });
+    ctx->save_for_backward({r});
+    ctx->saved_data["with_self"] = with_self;
+    return out;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grad_out) {
+    const torch::Tensor r = ctx->get_saved_variables()[0];
+    const bool with_self = ctx->saved_data["with_self"].toBool();
+    const torch::Tensor g = grad_out[0].contiguous();
+    const int64_t c = g.size(1), n = g.size(2), k = r.size(1);
+    torch::Tensor gx = torch::zeros_like(g);
+    const int64_t* pr = r.data_ptr<int64_t>();
+    AT_DISPATCH_FLOATING_TYPES(g.scalar_type(), "meshnet2_ring_sum_backward", [&] {
+      const scalar_t* pg = g.data_ptr<scalar_t>();
+      scalar_t* px = gx.data_ptr<scalar_t>();
+      at::parallel_for(0, c, 1, [&](int64_t begin, int64_t end) {
+        for (int64_t ch = begin; ch < end; ++ch) {
+          const scalar_t* grow = pg + ch * n;
+          scalar_t* row = px + ch * n;
+          for (int64_t f = 0; f < n; ++f) {
+            if (with_self) row[f] += grow[f];
+            for (int64_t j = 0; j < k; ++j) row[pr[f * k + j]] += grow[f];
+          }
+        }
+      });
+    });
+    return {gx, torch::Tensor(), torch::Tensor()};
+  }
+};
+
+// out[c,f] = max(x[c,f], x[c, ring[f,k]] for all k); the first maximum (the face itself, then the
+// slots in order) holds it and gets its gradient, as the reference's max over the stacked values.
+class RingMax : public torch::autograd::Function<RingMax> {
+ public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x,
+                               const torch::Tensor& ring) {
+    const torch::Tensor in = x.contiguous(), r = ring.contiguous();
+    const int64_t c = in.size(1), n = in.size(2), k = r.size(1);
+    torch::Tensor out = torch::empty_like(in);
+    torch::Tensor source = torch::empty({c, n}, in.options().dtype(torch::kInt32));
+    const int64_t* pr = r.data_ptr<int64_t>();
+    int32_t* ps = source.data_ptr<int32_t>();
+    AT_DISPATCH_FLOATING_TYPES(in.scalar_type(), "meshnet2_ring_max", [&] {
+      const scalar_t* px = in.data_ptr<scalar_t>();
+      scalar_t* po = out.data_ptr<scalar_t>();
+      at::parallel_for(0, c, 1, [&](int64_t begin, int64_t end) {
+        for (int64_t ch = begin; ch < end; ++ch) {
+          const scalar_t* row = px + ch * n;
+          for (int64_t f = 0; f < n; ++f) {
+            int64_t best = f;
+            for (int64_t j = 0; j < k; ++j) {
+              const int64_t g = pr[f * k + j];
+              if (row[g] > row[best]) best = g;
+            }
+            po[ch * n + f] = row[best];
+            ps[ch * n + f] = static_cast<int32_t>(best);
+          }
+        }
+      });
+    });
+    ctx->save_for_backward({source});
+    return out;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grad_out) {
+    const torch::Tensor source = ctx->get_saved_variables()[0];
+    const torch::Tensor g = grad_out[0].contiguous();
+    const int64_t c = g.size(1), n = g.size(2);
+    torch::Tensor gx = torch::zeros_like(g);
+    const int32_t* ps = source.data_ptr<int32_t>();
+    AT_DISPATCH_FLOATING_TYPES(g.scalar_type(), "meshnet2_ring_max_backward", [&] {
+      const scalar_t* pg = g.data_ptr<scalar_t>();
+      scalar_t* px = gx.data_ptr<scalar_t>();
+      at::parallel_for(0, c, 1, [&](int64_t begin, int64_t end) {
+        for (int64_t ch = begin; ch < end; ++ch)
+          for (int64_t f = 0; f < n; ++f) px[ch * n + ps[ch * n + f]] += pg[ch * n + f];
+      });
+    });
+    return {gx, torch::Tensor()};
+  }
+};
 
 // ---- preprocessing ----------------------------------------------------------------------------
 
@@ -297,11 +414,11 @@ class ConvSurfaceImpl : public torch::nn::Module {
     torch::Tensor dir;  // [N,S,3] unit directions from the face centre to its samples
     {
       torch::NoGradGuard no_grad;
-      const torch::Tensor c = centers[0].t();  // [N,3]
+      const torch::Tensor c = centers[0].t().contiguous();  // [N,3]
+      const torch::Tensor k = corners[0].t().contiguous();  // [N,9]
       torch::Tensor p = c.index_select(0, faces);
-      for (int k = 0; k < 3; ++k)
-        p = p + weights.select(1, k).unsqueeze(1) *
-                    corners[0].narrow(0, 3 * k, 3).t().index_select(0, faces);
+      for (int j = 0; j < 3; ++j)
+        p = p + weights.select(1, j).unsqueeze(1) * k.narrow(1, 3 * j, 3).index_select(0, faces);
       dir = p.view({n, s, 3}) - c.unsqueeze(1);
       dir = dir / dir.norm(2, -1, true).clamp_min(1e-12);  // F.normalize
     }
@@ -339,7 +456,7 @@ class ConvSurfaceImpl : public torch::nn::Module {
 TORCH_MODULE(ConvSurface);
 
 // ConvFace / PsuedoConvFace: 1x1 conv, BN, ReLU of the sum of the ring neighbours' features
-// (and the face's own when `with_self`). ring_slots: [K,N] packed face ids, one row per slot.
+// (and the face's own when `with_self`). ring: [K,N] packed face ids, one row per slot.
 class ConvFaceImpl : public torch::nn::Module {
  public:
   ConvFaceImpl(int64_t in, int64_t out, bool with_self)
@@ -347,14 +464,10 @@ class ConvFaceImpl : public torch::nn::Module {
     concat_mlp = register_module("concat_mlp", Sequential(conv_, bn_, ReLU()));
   }
 
-  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& ring_slots) {
+  // ring: [N,K] packed face ids.
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& ring) {
     const torch::Tensor y = conv1x1(x, conv_->weight);  // bias added once, after the sum
-    torch::Tensor sum = with_self_ ? y : torch::Tensor();
-    for (int64_t k = 0; k < ring_slots.size(0); ++k) {
-      const torch::Tensor g = y.index_select(2, ring_slots[k]);
-      sum = sum.defined() ? sum + g : g;
-    }
-    sum = sum + conv_->bias.view({1, -1, 1});
+    const torch::Tensor sum = RingSum::apply(y, ring, with_self_) + conv_->bias.view({1, -1, 1});
     return torch::relu(bn_->forward(sum));
   }
 
@@ -376,8 +489,8 @@ class DenseBlockImpl : public torch::nn::Module {
     first = register_module(n1, ConvFace(in, mid, pseudo));
     second = register_module(n2, ConvFace(mid, growth, pseudo));
   }
-  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& ring_slots) {
-    return torch::cat({x, second->forward(first->forward(x, ring_slots), ring_slots)}, 1);
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& ring) {
+    return torch::cat({x, second->forward(first->forward(x, ring), ring)}, 1);
   }
   ConvFace first{nullptr}, second{nullptr};
 };
@@ -394,22 +507,14 @@ class MeshBlockImpl : public torch::nn::Module {
     }
     out_channels = in;
   }
-  torch::Tensor forward(torch::Tensor x, const torch::Tensor& ring_slots) {
-    for (DenseBlock& b : blocks) x = b->forward(x, ring_slots);
+  torch::Tensor forward(torch::Tensor x, const torch::Tensor& ring) {
+    for (DenseBlock& b : blocks) x = b->forward(x, ring);
     return x;
   }
   std::vector<DenseBlock> blocks;
   int64_t out_channels = 0;
 };
 TORCH_MODULE(MeshBlock);
-
-// MaxPoolFaceFeature: the maximum over the face and its ring.
-torch::Tensor max_over_ring(const torch::Tensor& x, const torch::Tensor& ring_slots) {
-  torch::Tensor m = x;
-  for (int64_t k = 0; k < ring_slots.size(0); ++k)
-    m = torch::max(m, x.index_select(2, ring_slots[k]));
-  return m;
-}
 
 // PointDescriptor / NormalDescriptor: spatial_mlp = 1x1 conv 3 -> k, BN, ReLU.
 class DescriptorImpl : public torch::nn::Module {
@@ -447,16 +552,15 @@ class MeshNet2Impl : public SaliencyModelImpl {
     const int64_t n = in.centers.size(2);
     std::array<torch::Tensor, 3> faces, weights;
     packed_samples(batch, n, faces, weights);
-    const std::array<torch::Tensor, 3> rings = {in.ring_1[0].t().contiguous(),
-                                                in.ring_2[0].t().contiguous(),
-                                                in.ring_3[0].t().contiguous()};  // [K,N]
+    const std::array<torch::Tensor, 3> rings = {
+        in.ring_1[0].contiguous(), in.ring_2[0].contiguous(), in.ring_3[0].contiguous()};  // [N,K]
     std::vector<torch::Tensor> parts = {point_descriptor->forward(in.centers)};
     for (int r = 0; r < 3; ++r)
       parts.push_back(conv_surface[r]->forward(in.centers, in.corners, faces[r], weights[r]));
     parts.push_back(normal_descriptor->forward(in.normals));
-    torch::Tensor fea = torch::cat(parts, 1);  // the reference's order
-    fea = max_over_ring(mesh_block[0]->forward(fea, rings[0]), rings[0]);
-    fea = max_over_ring(mesh_block[1]->forward(fea, rings[1]), rings[1]);
+    torch::Tensor fea = torch::cat(parts, 1);                               // the reference's order
+    fea = RingMax::apply(mesh_block[0]->forward(fea, rings[0]), rings[0]);  // MaxPoolFaceFeature
+    fea = RingMax::apply(mesh_block[1]->forward(fea, rings[1]), rings[1]);
     fea = mesh_block[2]->forward(fea, rings[2]);  // [1,1024,N]
     fea = with_stage_feature(fea, stage, in);
     return run_pointwise(head, fea).squeeze(1);  // [1,N]
