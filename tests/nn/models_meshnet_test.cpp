@@ -270,6 +270,22 @@ TEST(MeshNetModel, KernelCorrelationGradientMatchesDifferences) {
   expect_gradient_matches_differences("meshnet", "mesh_conv1.concat_mlp.0.weight");
 }
 
+TEST(MeshNetModel, FaceIdsOutsideTheBatchAreAnError) {
+  const NetworkConfig config = config_for("meshnet", "geometry", 0.25);
+  SaliencyModel net = make_model(config);
+  ModelBatch b = batch_of(sphere_inputs(), config);
+  b.net.neighbors = b.net.neighbors.clone();
+  b.net.neighbors[0][5][1] = sphere_inputs().num_faces;  // one past the last face
+  try {
+    net->forward_batch(b);
+    FAIL() << "an out-of-range neighbour was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("neighbors holds a face id outside 0..319"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 // The published preprocessing's inputs of Spot (tests/data/reference/spot/inputs, closed,
 // 5,856 faces), which texsal's preprocessing reproduces and gen_meshnet.py feeds the reference.
 NetworkInputs spot_reference_inputs() {
@@ -458,6 +474,15 @@ TEST(MeshNet2Model, IsolatedFaceIsRejectedByName) {
   // Without it the mesh is accepted, and meshnet (no preprocessing) takes either.
   EXPECT_NE(prepare_model_inputs(sphere_inputs(), config), nullptr);
   EXPECT_EQ(prepare_model_inputs(in, config_for("meshnet")), nullptr);
+}
+
+TEST(MeshNet2Model, FaceIdsOutsideTheBatchAreAnError) {
+  const NetworkConfig config = config_for("meshnet++", "geometry", 0.25);
+  SaliencyModel net = make_model(config);
+  ModelBatch b = batch_of(sphere_inputs(), config);
+  b.net.ring_3 = b.net.ring_3.clone();
+  b.net.ring_3[0][7][11] = -1;
+  EXPECT_THROW(net->forward_batch(b), Error);
 }
 
 TEST(MeshNet2Model, ForwardWithoutPreprocessingSaysSo) {

@@ -388,6 +388,16 @@ class MeshConvolutionConcatImpl : public torch::nn::Module {
 };
 TORCH_MODULE(MeshConvolutionConcat);
 
+// The loops of the ring gathers read faces by id without bounds checks: the ids are checked here.
+void check_face_ids(const torch::Tensor& ids, int64_t n, int64_t width, const char* what) {
+  if (ids.dim() != 3 || ids.size(0) != 1 || ids.size(1) != n || ids.size(2) != width)
+    throw Error(std::string("meshnet: ") + what + " must be [1," + std::to_string(n) + "," +
+                std::to_string(width) + "]");
+  if (n > 0 && (ids.min().item<int64_t>() < 0 || ids.max().item<int64_t>() >= n))
+    throw Error("meshnet: " + std::string(what) + " holds a face id outside 0.." +
+                std::to_string(n - 1));
+}
+
 class MeshNetImpl : public SaliencyModelImpl {
  public:
   explicit MeshNetImpl(const NetworkConfig& c) {
@@ -406,6 +416,7 @@ class MeshNetImpl : public SaliencyModelImpl {
 
   torch::Tensor forward_batch(const ModelBatch& batch) override {
     const NetInputs& in = batch.net;
+    check_face_ids(in.neighbors, in.centers.size(2), 3, "neighbors");
     const torch::Tensor nbr = in.neighbors[0].reshape({-1});
     const torch::Tensor s0 = spatial_descriptor->forward(in.centers);
     const torch::Tensor t0 = structural_descriptor->forward(in.corners, in.normals, in.neighbors);

@@ -527,6 +527,16 @@ class DescriptorImpl : public torch::nn::Module {
 };
 TORCH_MODULE(Descriptor);
 
+// The loops of the ring gathers read faces by id without bounds checks: the ids are checked here.
+void check_face_ids(const torch::Tensor& ids, int64_t n, int64_t width, const char* what) {
+  if (ids.dim() != 3 || ids.size(0) != 1 || ids.size(1) != n || ids.size(2) != width)
+    throw Error(std::string("meshnet++: ") + what + " must be [1," + std::to_string(n) + "," +
+                std::to_string(width) + "]");
+  if (n > 0 && (ids.min().item<int64_t>() < 0 || ids.max().item<int64_t>() >= n))
+    throw Error("meshnet++: " + std::string(what) + " holds a face id outside 0.." +
+                std::to_string(n - 1));
+}
+
 class MeshNet2Impl : public SaliencyModelImpl {
  public:
   explicit MeshNet2Impl(const NetworkConfig& c) {
@@ -550,6 +560,9 @@ class MeshNet2Impl : public SaliencyModelImpl {
   torch::Tensor forward_batch(const ModelBatch& batch) override {
     const NetInputs& in = batch.net;
     const int64_t n = in.centers.size(2);
+    check_face_ids(in.ring_1, n, 3, "ring_1");
+    check_face_ids(in.ring_2, n, 6, "ring_2");
+    check_face_ids(in.ring_3, n, 12, "ring_3");
     std::array<torch::Tensor, 3> faces, weights;
     packed_samples(batch, n, faces, weights);
     const std::array<torch::Tensor, 3> rings = {
