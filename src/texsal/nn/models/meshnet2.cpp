@@ -456,7 +456,7 @@ class ConvSurfaceImpl : public torch::nn::Module {
 TORCH_MODULE(ConvSurface);
 
 // ConvFace / PsuedoConvFace: 1x1 conv, BN, ReLU of the sum of the ring neighbours' features
-// (and the face's own when `with_self`). ring: [K,N] packed face ids, one row per slot.
+// (and the face's own first when `with_self`), as RingSum.
 class ConvFaceImpl : public torch::nn::Module {
  public:
   ConvFaceImpl(int64_t in, int64_t out, bool with_self)
