@@ -55,8 +55,7 @@ std::string gunzip_to(const std::string& gz, const std::string& out) {
 
 std::string gunzip_to_temp(const std::string& gz) {
   std::string name = gz.substr(gz.find_last_of('/') + 1);
-  if (name.size() > 3 && name.compare(name.size() - 3, 3, ".gz") == 0)
-    name.resize(name.size() - 3);
+  if (name.size() > 3 && name.compare(name.size() - 3, 3, ".gz") == 0) name.resize(name.size() - 3);
   return gunzip_to(gz, temp_dir("gunzip") + "/" + name);
 }
 
