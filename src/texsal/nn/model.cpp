@@ -8,9 +8,6 @@ namespace texsal::nn {
 
 namespace {
 
-constexpr float kImageNetMean[3] = {0.485f, 0.456f, 0.406f};
-constexpr float kImageNetStd[3] = {0.229f, 0.224f, 0.225f};
-
 SaliencyModel make_texmeshnet(const NetworkConfig& config) {
   return std::make_shared<TexMeshSaliencyNetImpl>(config);
 }
@@ -109,38 +106,65 @@ int64_t count_trainable_parameters(const torch::nn::Module& model) {
   return n;
 }
 
-ModelBatch single_mesh_batch(const NetworkInputs& in, const NetworkConfig& config,
-                             bool normalize_texture, std::shared_ptr<const ModelPrep> prep) {
-  const int64_t f = in.num_faces;
-  if (f < 1) throw InvalidInputError("the mesh has no faces");
-  ModelBatch b;
-  NetInputs& x = b.net;
-  x.centers = copy_of(in.centers, {f, 3}).t().unsqueeze(0).contiguous();
-  x.normals = copy_of(in.normals, {f, 3}).t().unsqueeze(0).contiguous();
-  x.corners = copy_of(in.corners, {f, 9}).t().unsqueeze(0).contiguous();
-  x.neighbors = copy_of(in.neighbors, {1, f, 3});
-  x.ring_1 = copy_of(in.ring_1, {1, f, 3});
-  x.ring_2 = copy_of(in.ring_2, {1, f, 6});
-  x.ring_3 = copy_of(in.ring_3, {1, f, 12});
+ModelBatch pack_model_batch(const std::vector<const NetworkInputs*>& inputs,
+                            const NetworkConfig& config, bool normalize_texture,
+                            std::vector<std::shared_ptr<const ModelPrep>> preps,
+                            const std::vector<FaceGeometry>* geometry) {
+  if (inputs.empty()) throw InvalidInputError("a batch needs at least one mesh");
+  if (geometry && geometry->size() != inputs.size())
+    throw std::logic_error("pack_model_batch: one FaceGeometry per mesh");
   const torch::Tensor mean = torch::tensor({kImageNetMean[0], kImageNetMean[1], kImageNetMean[2]});
   const torch::Tensor stdev = torch::tensor({kImageNetStd[0], kImageNetStd[1], kImageNetStd[2]});
-  if (config.stage == "texture") {
-    x.uv_grid = copy_of(in.uv_grid, {1, f, 9, 9, 3});
-    torch::Tensor t = copy_of(in.texture, {1, 3, in.texture_height, in.texture_width});
-    if (normalize_texture) t = (t - mean.reshape({1, 3, 1, 1})) / stdev.reshape({1, 3, 1, 1});
-    x.texture = t;
-    x.textures.push_back(t);
+  std::vector<torch::Tensor> centers, normals, corners, neighbors, r1, r2, r3, grids, colors;
+  ModelBatch b;
+  NetInputs& x = b.net;
+  int64_t offset = 0;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    const NetworkInputs& in = *inputs[i];
+    const int64_t f = in.num_faces;
+    if (f < 1) throw InvalidInputError("the mesh has no faces");
+    const FaceGeometry* g = geometry ? &(*geometry)[i] : nullptr;
+    centers.push_back(copy_of(g ? g->centers : in.centers, {f, 3}));
+    normals.push_back(copy_of(g ? g->normals : in.normals, {f, 3}));
+    corners.push_back(copy_of(g ? g->corners : in.corners, {f, 9}));
+    neighbors.push_back(copy_of(in.neighbors, {f, 3}) + offset);
+    r1.push_back(copy_of(in.ring_1, {f, 3}) + offset);
+    r2.push_back(copy_of(in.ring_2, {f, 6}) + offset);
+    r3.push_back(copy_of(in.ring_3, {f, 12}) + offset);
+    if (config.stage == "texture") {
+      grids.push_back(copy_of(in.uv_grid, {f, 9, 9, 3}));
+      torch::Tensor t = copy_of(in.texture, {1, 3, in.texture_height, in.texture_width});
+      if (normalize_texture) t = (t - mean.reshape({1, 3, 1, 1})) / stdev.reshape({1, 3, 1, 1});
+      x.textures.push_back(t);
+    }
+    if (config.stage == "color") {
+      if (static_cast<int64_t>(in.colors.size()) != 3 * f)
+        throw InvalidInputError("the colour stage needs per-face colours");
+      torch::Tensor c = copy_of(in.colors, {f, 3});
+      if (normalize_texture) c = (c - mean.reshape({1, 3})) / stdev.reshape({1, 3});
+      colors.push_back(c);
+    }
+    x.segments.push_back(f);
+    offset += f;
   }
-  if (config.stage == "color") {
-    if (static_cast<int64_t>(in.colors.size()) != 3 * f)
-      throw InvalidInputError("the colour stage needs per-face colours");
-    torch::Tensor c = copy_of(in.colors, {f, 3});
-    if (normalize_texture) c = (c - mean.reshape({1, 3})) / stdev.reshape({1, 3});
-    x.colors = c.t().unsqueeze(0).contiguous();
-  }
-  x.segments.push_back(f);
-  b.prep.push_back(std::move(prep));
+  x.centers = torch::cat(centers).t().unsqueeze(0).contiguous();
+  x.normals = torch::cat(normals).t().unsqueeze(0).contiguous();
+  x.corners = torch::cat(corners).t().unsqueeze(0).contiguous();
+  x.neighbors = torch::cat(neighbors).unsqueeze(0);
+  x.ring_1 = torch::cat(r1).unsqueeze(0);
+  x.ring_2 = torch::cat(r2).unsqueeze(0);
+  x.ring_3 = torch::cat(r3).unsqueeze(0);
+  if (!grids.empty()) x.uv_grid = torch::cat(grids).unsqueeze(0);
+  if (x.textures.size() == 1) x.texture = x.textures[0];
+  if (!colors.empty()) x.colors = torch::cat(colors).t().unsqueeze(0).contiguous();
+  preps.resize(inputs.size());
+  b.prep = std::move(preps);
   return b;
+}
+
+ModelBatch single_mesh_batch(const NetworkInputs& in, const NetworkConfig& config,
+                             bool normalize_texture, std::shared_ptr<const ModelPrep> prep) {
+  return pack_model_batch({&in}, config, normalize_texture, {std::move(prep)});
 }
 
 }  // namespace texsal::nn

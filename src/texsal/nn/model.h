@@ -75,9 +75,22 @@ std::string model_title(const NetworkConfig& config);
 /// Trainable parameters (requires_grad), the figure docs/models.md quotes.
 int64_t count_trainable_parameters(const torch::nn::Module& model);
 
-/// The packed batch of one mesh's inputs without augmentation (the predictor's, and the tests'):
-/// colours at the color stage, the texture (ImageNet-normalised when `normalize_texture`) and the
-/// UV grid at the texture stage. The tensors copy the inputs.
+/// Per-face geometry used in place of a mesh's own: the trainer's rotated copies.
+struct FaceGeometry {
+  std::vector<float> centers, normals, corners;  ///< [F,3], [F,3], [F,9]
+};
+
+/// One packed batch (ModelBatch) of `inputs`, in order: colours at the color stage, the textures
+/// (ImageNet-normalised when `normalize_texture`) and UV grids at the texture stage. `preps` holds
+/// one entry per mesh or is empty (models without preprocessing); `geometry`, when given, one
+/// FaceGeometry per mesh that replaces its centres, normals and corners. The tensors are copies.
+/// Throws InvalidInputError for a mesh without faces, or without colours at the color stage.
+ModelBatch pack_model_batch(const std::vector<const NetworkInputs*>& inputs,
+                            const NetworkConfig& config, bool normalize_texture,
+                            std::vector<std::shared_ptr<const ModelPrep>> preps = {},
+                            const std::vector<FaceGeometry>* geometry = nullptr);
+
+/// pack_model_batch of one mesh without augmentation (the predictor's, and the tests').
 ModelBatch single_mesh_batch(const NetworkInputs& inputs, const NetworkConfig& config,
                              bool normalize_texture,
                              std::shared_ptr<const ModelPrep> prep = nullptr);

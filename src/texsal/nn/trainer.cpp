@@ -33,8 +33,6 @@ double seconds_since(Clock::time_point t) {
 }
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr float kImageNetMean[3] = {0.485f, 0.456f, 0.406f};
-constexpr float kImageNetStd[3] = {0.229f, 0.224f, 0.225f};
 // The published KLD's eps: sys.float_info.epsilon, in float32 arithmetic.
 constexpr double kKldEps = 2.220446049250313e-16;
 
@@ -76,14 +74,10 @@ void rotate_row(const float* v, const std::array<float, 9>& r, float* out) {
   for (int j = 0; j < 3; ++j) out[j] = v[0] * r[j] + v[1] * r[3 + j] + v[2] * r[6 + j];
 }
 
-struct Geometry {
-  std::vector<float> centers, normals, corners;
-};
-
 // The per-face geometry of the rotated mesh, renormalised as the published dataset does after its
 // rotation (bounding-box centre to the origin, farthest vertex at radius 1). Rotating the
 // normalised mesh and normalising again gives the same result as rotating the raw one.
-Geometry rotated_geometry(const NetworkInputs& in, const std::array<float, 9>& r) {
+FaceGeometry rotated_geometry(const NetworkInputs& in, const std::array<float, 9>& r) {
   const size_t f = static_cast<size_t>(in.num_faces), v = in.positions.size() / 3;
   std::vector<float> p(in.positions.size());
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
@@ -102,7 +96,7 @@ Geometry rotated_geometry(const NetworkInputs& in, const std::array<float, 9>& r
     r2 = std::max(r2, d);
   }
   const double inv = r2 > 0 ? 1.0 / std::sqrt(r2) : 1.0;
-  Geometry g;
+  FaceGeometry g;
   g.centers.resize(3 * f);
   g.normals.resize(3 * f);
   g.corners.resize(9 * f);
@@ -119,71 +113,26 @@ Geometry rotated_geometry(const NetworkInputs& in, const std::array<float, 9>& r
   return g;
 }
 
-torch::Tensor from_vector(const std::vector<float>& v, c10::IntArrayRef shape) {
-  return torch::from_blob(const_cast<float*>(v.data()), shape, torch::kFloat32).clone();
-}
-
-// One packed batch (NetInputs::segments) of samples; rotations when `rng` is given.
+// One packed batch (NetInputs::segments) of samples and their targets; rotations when `rng` is
+// given.
 using Preps = std::vector<std::shared_ptr<const ModelPrep>>;
 
 ModelBatch make_batch(const std::vector<const TrainingSample*>& samples, const Preps& preps,
                       const NetworkConfig& net, bool normalize_texture, std::mt19937_64* rng,
                       torch::Tensor* target) {
-  std::vector<torch::Tensor> centers, normals, corners, neighbors, r1, r2, r3, grids, colors,
-      targets;
-  ModelBatch batch;
-  batch.prep = preps;
-  batch.prep.resize(samples.size());
-  NetInputs& x = batch.net;
-  int64_t offset = 0;
-  const torch::Tensor mean = torch::tensor({kImageNetMean[0], kImageNetMean[1], kImageNetMean[2]});
-  const torch::Tensor stdev = torch::tensor({kImageNetStd[0], kImageNetStd[1], kImageNetStd[2]});
+  std::vector<const NetworkInputs*> inputs;
+  std::vector<FaceGeometry> rotated;
+  std::vector<torch::Tensor> targets;
   for (const TrainingSample* s : samples) {
-    const NetworkInputs& in = s->inputs;
-    const int64_t f = in.num_faces;
-    if (rng) {
-      const Geometry g = rotated_geometry(in, random_rotation(*rng));
-      centers.push_back(from_vector(g.centers, {f, 3}));
-      normals.push_back(from_vector(g.normals, {f, 3}));
-      corners.push_back(from_vector(g.corners, {f, 9}));
-    } else {
-      centers.push_back(from_vector(in.centers, {f, 3}));
-      normals.push_back(from_vector(in.normals, {f, 3}));
-      corners.push_back(from_vector(in.corners, {f, 9}));
-    }
-    auto idx = [&](const std::vector<int64_t>& v, int64_t k) {
-      return torch::from_blob(const_cast<int64_t*>(v.data()), {f, k}, torch::kInt64) + offset;
-    };
-    neighbors.push_back(idx(in.neighbors, 3));
-    r1.push_back(idx(in.ring_1, 3));
-    r2.push_back(idx(in.ring_2, 6));
-    r3.push_back(idx(in.ring_3, 12));
-    if (net.stage == "texture") {
-      grids.push_back(from_vector(in.uv_grid, {f, 9, 9, 3}));
-      torch::Tensor t = from_vector(in.texture, {1, 3, in.texture_height, in.texture_width});
-      if (normalize_texture) t = (t - mean.reshape({1, 3, 1, 1})) / stdev.reshape({1, 3, 1, 1});
-      x.textures.push_back(t);
-    }
-    if (net.stage == "color") {
-      torch::Tensor c = from_vector(in.colors, {f, 3});
-      if (normalize_texture) c = (c - mean.reshape({1, 3})) / stdev.reshape({1, 3});
-      colors.push_back(c);
-    }
-    if (target) targets.push_back(from_vector(s->target, {f}));
-    x.segments.push_back(f);
-    offset += f;
+    inputs.push_back(&s->inputs);
+    if (rng) rotated.push_back(rotated_geometry(s->inputs, random_rotation(*rng)));
+    if (target)
+      targets.push_back(torch::from_blob(const_cast<float*>(s->target.data()),
+                                         {s->inputs.num_faces}, torch::kFloat32)
+                            .clone());
   }
-  x.centers = torch::cat(centers).t().unsqueeze(0).contiguous();
-  x.normals = torch::cat(normals).t().unsqueeze(0).contiguous();
-  x.corners = torch::cat(corners).t().unsqueeze(0).contiguous();
-  x.neighbors = torch::cat(neighbors).unsqueeze(0);
-  x.ring_1 = torch::cat(r1).unsqueeze(0);
-  x.ring_2 = torch::cat(r2).unsqueeze(0);
-  x.ring_3 = torch::cat(r3).unsqueeze(0);
-  if (!grids.empty()) x.uv_grid = torch::cat(grids).unsqueeze(0);
-  if (!colors.empty()) x.colors = torch::cat(colors).t().unsqueeze(0).contiguous();
   if (target) *target = torch::cat(targets).unsqueeze(0);
-  return batch;
+  return pack_model_batch(inputs, net, normalize_texture, preps, rng ? &rotated : nullptr);
 }
 
 struct Loss {

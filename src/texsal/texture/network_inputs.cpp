@@ -141,14 +141,12 @@ NetworkInputs prepare_network_inputs(const TexturedMesh& mesh, const Topology& t
   in.texture_height = h;
   in.texture_width = w;
   in.texture.resize(planes.size());
-  static constexpr float kMean[3] = {0.485f, 0.456f, 0.406f};
-  static constexpr float kStd[3] = {0.229f, 0.224f, 0.225f};
   for (int c = 0; c < 3; ++c) {
     for (int64_t y = 0; y < h; ++y) {
       const float* row = planes.data() + (c * h + (h - 1 - y)) * w;
       float* out = in.texture.data() + (c * h + y) * w;
       if (options.imagenet_normalize) {
-        for (int64_t x = 0; x < w; ++x) out[x] = (row[x] - kMean[c]) / kStd[c];
+        for (int64_t x = 0; x < w; ++x) out[x] = (row[x] - kImageNetMean[c]) / kImageNetStd[c];
       } else {
         std::copy(row, row + w, out);
       }

@@ -27,6 +27,11 @@ struct NetworkInputOptions {
   bool grid_expand = true;
 };
 
+/// torchvision's ImageNet channel statistics (R, G, B), the published texture normalisation:
+/// (value - mean) / std on values in [0,1].
+inline constexpr float kImageNetMean[3] = {0.485f, 0.456f, 0.406f};
+inline constexpr float kImageNetStd[3] = {0.229f, 0.224f, 0.225f};
+
 struct NetworkInputs {
   int64_t num_faces = 0;
   std::vector<float> centers;      ///< [F,3]

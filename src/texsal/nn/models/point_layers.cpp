@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "texsal/mesh/error.h"
+#include "texsal/nn/models/layers.h"
 
 namespace texsal::nn {
 
@@ -205,13 +206,7 @@ torch::Tensor PackedHierarchy::interpolate(size_t level, const torch::Tensor& co
 
 torch::Tensor pointwise_conv(const torch::Tensor& x, const torch::Tensor& weight,
                              const torch::Tensor& bias) {
-  const int64_t out = weight.size(0), in = weight.size(1), p = x.size(1);
-  const torch::Tensor x4 = x.contiguous().view({1, in, p, 1});
-  const torch::Tensor w4 = weight.view({out, in, 1, 1});
-  if (!x.is_cpu()) return torch::conv2d(x4, w4, bias).view({out, p});
-  const c10::optional<torch::Tensor> b =
-      bias.defined() ? c10::optional<torch::Tensor>(bias) : c10::nullopt;
-  return at::mkldnn_convolution(x4, w4, b, {0, 0}, {1, 1}, {1, 1}, 1).view({out, p});
+  return conv1x1(x.unsqueeze(0), weight, bias).squeeze(0);
 }
 
 torch::Tensor PointConv::forward(const torch::Tensor& x) const {

@@ -105,7 +105,7 @@ using Widths = std::vector<int64_t>;
 using Mlps = std::vector<Widths>;
 
 /// A 1x1 convolution [C, P] -> [O, P] with a Conv1d or Conv2d weight ([O,C,1] or [O,C,1,1]) and
-/// an optional bias, through oneDNN on the CPU (differentiable).
+/// an optional bias: conv1x1 of models/layers.h (oneDNN forward and backward on the CPU).
 torch::Tensor pointwise_conv(const torch::Tensor& x, const torch::Tensor& weight,
                              const torch::Tensor& bias);
 
