@@ -12,9 +12,9 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "support/blob_dataset.h"
 #include "support/lat_long_sphere.h"
 #include "support/test_helpers.h"
-#include "texsal/mesh/mesh_io.h"
 #include "texsal/nn/network_config.h"
 #include "texsal/saliency/face_values.h"
 
@@ -34,66 +34,20 @@ std::string model_dataset() {
   if (!root.empty()) return root;
   const std::string dir = test::temp_dir("models_dataset");
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> u(0, 1);
   for (int i = 0; i < 5; ++i) {
     TexturedMesh m = test::lat_long_sphere(32 + 2 * i, 20 + (i % 2), 32);
-    Image& img = m.images[0];
-    img = Image();
-    img.width = img.height = 32;
-    img.channels = 3;
-    img.name = "tex.png";
-    img.pixels.resize(32 * 32 * 3);
-    double cx[3], cy[3];
-    for (int k = 0; k < 3; ++k) {
-      cx[k] = u(rng) * 32;
-      cy[k] = u(rng) * 32;
-    }
-    std::vector<float> red(32 * 32);
-    for (int y = 0; y < 32; ++y)
-      for (int x = 0; x < 32; ++x) {
-        double r = 0;
-        for (int k = 0; k < 3; ++k) {
-          const double dx = std::min(std::abs(x - cx[k]), 32 - std::abs(x - cx[k]));
-          r += std::exp(-(dx * dx + (y - cy[k]) * (y - cy[k])) / 18.0);
-        }
-        r = std::min(1.0, r);
-        red[y * 32 + x] = static_cast<float>(r);
-        uint8_t* p = &img.pixels[(y * 32 + x) * 3];
-        p[0] = static_cast<uint8_t>(40 + 215 * r);
-        p[1] = static_cast<uint8_t>(90 * (1 - r));
-        p[2] = static_cast<uint8_t>(120 * (1 - r));
-      }
+    const std::vector<float> red = test::paint_red_blobs(&m, rng);
     std::vector<float> target(m.num_faces());
     for (int f = 0; f < m.num_faces(); ++f) {
-      const Eigen::Vector2f uv = (m.corner_uv(f, 0) + m.corner_uv(f, 1) + m.corner_uv(f, 2)) / 3.f;
-      const int x = std::clamp(static_cast<int>(uv.x() * 32), 0, 31);
-      const int y = std::clamp(static_cast<int>((1 - uv.y()) * 32), 0, 31);
       float height = 0;
       for (int c = 0; c < 3; ++c) height += m.positions[3 * m.faces[3 * f + c] + 1] / 3.f;
-      target[f] = 0.05f + 0.45f * red[y * 32 + x] + 0.2f * (1 + std::tanh(2 * height));
+      target[f] =
+          0.05f + 0.45f * test::at_uv_centroid(m, f, red) + 0.2f * (1 + std::tanh(2 * height));
     }
-    const std::string name = "mesh" + std::to_string(i);
-    fs::create_directories(dir + "/MeshFile/C/" + name);
-    save_mesh(m, dir + "/MeshFile/C/" + name + "/" + name + ".obj");
-    fs::create_directories(dir + "/SaliencyMap/C");
-    write_face_values(dir + "/SaliencyMap/C/" + name + ".csv", target);
+    test::write_dataset_item(dir, "mesh" + std::to_string(i), m, target);
   }
   root = dir;
   return root;
-}
-
-std::vector<nlohmann::json> read_log(const std::string& path) {
-  std::vector<nlohmann::json> out;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line))
-    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
-  return out;
-}
-
-std::string file_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 struct Case {
@@ -124,7 +78,7 @@ TEST_P(ModelTraining, LossFallsSeededRunsAreBitIdenticalAndCheckpointsPredictThe
                            "--validation-fraction 0 --no-rotation --threads 1 --seed 4 -q -o '";
   const test::RunResult a = test::run_texsal(args + dir + "/a'");
   ASSERT_EQ(a.exit_code, 0) << a.err;
-  const auto log = read_log(dir + "/a/metrics.jsonl");
+  const auto log = test::read_jsonl(dir + "/a/metrics.jsonl");
   ASSERT_EQ(log.size(), 6u);
   const double first = log.front()["train_loss"], last = log.back()["train_loss"];
   std::printf("%s %s: train loss %.4f -> %.4f (%.0f %%)\n", c.model.c_str(), c.stage.c_str(), first,
@@ -133,7 +87,8 @@ TEST_P(ModelTraining, LossFallsSeededRunsAreBitIdenticalAndCheckpointsPredictThe
 
   const test::RunResult b = test::run_texsal(args + dir + "/b'");
   ASSERT_EQ(b.exit_code, 0) << b.err;
-  const std::string ca = file_bytes(dir + "/a/last.pt"), cb = file_bytes(dir + "/b/last.pt");
+  const std::string ca = test::read_text(dir + "/a/last.pt"),
+                    cb = test::read_text(dir + "/b/last.pt");
   ASSERT_GT(ca.size(), 1000u);
   EXPECT_TRUE(ca == cb) << "two seeded runs wrote different checkpoints";
 

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "support/blob_dataset.h"
 #include "support/lat_long_sphere.h"
 #include "support/test_helpers.h"
 #include "texsal/mesh/mesh_io.h"
@@ -31,48 +32,13 @@ namespace {
 // rotation invariant.
 std::string make_dataset(const std::string& root, int n, unsigned seed = 1) {
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(0, 1);
   for (int i = 0; i < n; ++i) {
     TexturedMesh m = test::lat_long_sphere(14 + 2 * (i % 4), 9 + (i % 3), 32);
-    Image& img = m.images[0];
-    img = Image();
-    img.width = img.height = 32;
-    img.channels = 3;
-    img.name = "tex.png";
-    img.pixels.resize(32 * 32 * 3);
-    double cx[3], cy[3];
-    for (int k = 0; k < 3; ++k) {
-      cx[k] = u(rng) * 32;
-      cy[k] = u(rng) * 32;
-    }
-    std::vector<float> red(32 * 32);
-    for (int y = 0; y < 32; ++y)
-      for (int x = 0; x < 32; ++x) {
-        double r = 0;
-        for (int k = 0; k < 3; ++k) {
-          const double dx = std::min(std::abs(x - cx[k]), 32 - std::abs(x - cx[k]));
-          r += std::exp(-(dx * dx + (y - cy[k]) * (y - cy[k])) / 18.0);
-        }
-        r = std::min(1.0, r);
-        red[y * 32 + x] = static_cast<float>(r);
-        uint8_t* p = &img.pixels[(y * 32 + x) * 3];
-        p[0] = static_cast<uint8_t>(40 + 215 * r);
-        p[1] = static_cast<uint8_t>(90 * (1 - r));
-        p[2] = static_cast<uint8_t>(120 * (1 - r));
-      }
+    const std::vector<float> red = test::paint_red_blobs(&m, rng);
     std::vector<float> target(m.num_faces());
-    for (int f = 0; f < m.num_faces(); ++f) {
-      Eigen::Vector2f uv = (m.corner_uv(f, 0) + m.corner_uv(f, 1) + m.corner_uv(f, 2)) / 3.f;
-      const int x = std::clamp(static_cast<int>(uv.x() * 32), 0, 31);
-      const int y = std::clamp(static_cast<int>((1 - uv.y()) * 32), 0, 31);
-      target[f] = 0.05f + 0.9f * red[y * 32 + x];
-    }
-    const std::string name = "mesh" + std::to_string(i);
-    const std::string dir = root + "/MeshFile/C/" + name;
-    fs::create_directories(dir);
-    save_mesh(m, dir + "/" + name + ".obj");
-    fs::create_directories(root + "/SaliencyMap/C");
-    write_face_values(root + "/SaliencyMap/C/" + name + ".csv", target);
+    for (int f = 0; f < m.num_faces(); ++f)
+      target[f] = 0.05f + 0.9f * test::at_uv_centroid(m, f, red);
+    test::write_dataset_item(root, "mesh" + std::to_string(i), m, target);
   }
   return root;
 }
@@ -81,22 +47,13 @@ const char* kTiny =
     "--width 0.125 --texture-size 32 --batch 2 --lr 0.01 --validation-fraction 0.15 "
     "--threads 1 -q";
 
-std::vector<nlohmann::json> read_log(const std::string& path) {
-  std::vector<nlohmann::json> out;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line))
-    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
-  return out;
-}
-
 TEST(Train, LossDecreasesAndBeatsConstantOnHeldOutMeshes) {
   const std::string dir = test::temp_dir("train_basic");
   const std::string root = make_dataset(dir + "/ds", 10);
   const test::RunResult r = test::run_texsal("train --dataset '" + root + "' -o '" + dir +
                                              "/run' --epochs 12 --seed 3 --depth 1 " + kTiny);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto log = read_log(dir + "/run/metrics.jsonl");
+  const auto log = test::read_jsonl(dir + "/run/metrics.jsonl");
   ASSERT_EQ(log.size(), 12u);
   const double first = log.front()["train_loss"], last = log.back()["train_loss"];
   std::printf("train loss %.4f -> %.4f\n", first, last);
@@ -146,7 +103,7 @@ TEST(Train, ResumeAfterKillMatchesUninterruptedRun) {
   const std::string run = dir + "/killed";
   const test::RunResult killed = test::run_texsal(common + "-o '" + run + "' --stop-after-epoch 3");
   EXPECT_EQ(killed.exit_code, 128 + SIGKILL) << killed.err;
-  ASSERT_EQ(read_log(run + "/metrics.jsonl").size(), 3u);
+  ASSERT_EQ(test::read_jsonl(run + "/metrics.jsonl").size(), 3u);
   const nlohmann::json state = nlohmann::json::parse(test::read_text(run + "/state/trainer.json"));
   EXPECT_EQ(state["epoch"].get<int>(), 3);
   EXPECT_TRUE(test::file_exists(run + "/state/epoch_3/optimizer.pt"));
@@ -155,7 +112,8 @@ TEST(Train, ResumeAfterKillMatchesUninterruptedRun) {
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_NE(resumed.out.find("epochs 4-8"), std::string::npos) << resumed.out;
 
-  const auto a = read_log(dir + "/full/metrics.jsonl"), b = read_log(run + "/metrics.jsonl");
+  const auto a = test::read_jsonl(dir + "/full/metrics.jsonl"),
+             b = test::read_jsonl(run + "/metrics.jsonl");
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(a[i]["train_loss"].get<double>(), b[i]["train_loss"].get<double>()) << i;
