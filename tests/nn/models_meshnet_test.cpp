@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <map>
 
+#include "model_test_util.h"
 #include "support/test_helpers.h"
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/npy.h"
@@ -22,20 +23,10 @@
 namespace texsal::nn {
 namespace {
 
-NetworkConfig config_for(const std::string& model, const std::string& stage = "geometry",
-                         double width = 1.0) {
-  NetworkConfig c;
-  c.model = model;
-  c.stage = stage;
-  c.width = width;
-  return c;
-}
-
-NetworkInputs inputs_of(const TexturedMesh& mesh) {
-  NetworkInputOptions opt;
-  opt.texture_size = 16;  // the geometry stage does not read the texture
-  return prepare_network_inputs(mesh, build_topology(mesh), opt);
-}
+using test_util::batch_of;
+using test_util::config_for;
+using test_util::inputs_of;
+using test_util::read_column;
 
 const NetworkInputs& sphere_inputs() {
   static const NetworkInputs in = inputs_of(test::icosphere(2, 0.7));  // 320 faces, closed
@@ -44,26 +35,6 @@ const NetworkInputs& sphere_inputs() {
 const NetworkInputs& strip_inputs() {
   static const NetworkInputs in = inputs_of(test::open_strip(30));  // 60 faces, open
   return in;
-}
-
-ModelBatch batch_of(const NetworkInputs& in, const NetworkConfig& config) {
-  return single_mesh_batch(in, config, false, prepare_model_inputs(in, config));
-}
-
-// Two single-mesh batches as one packed batch (NetInputs::segments), geometry stage.
-ModelBatch pack(const ModelBatch& a, const ModelBatch& b) {
-  ModelBatch p;
-  const int64_t fa = a.net.centers.size(2);
-  p.net.centers = torch::cat({a.net.centers, b.net.centers}, 2);
-  p.net.normals = torch::cat({a.net.normals, b.net.normals}, 2);
-  p.net.corners = torch::cat({a.net.corners, b.net.corners}, 2);
-  p.net.neighbors = torch::cat({a.net.neighbors, b.net.neighbors + fa}, 1);
-  p.net.ring_1 = torch::cat({a.net.ring_1, b.net.ring_1 + fa}, 1);
-  p.net.ring_2 = torch::cat({a.net.ring_2, b.net.ring_2 + fa}, 1);
-  p.net.ring_3 = torch::cat({a.net.ring_3, b.net.ring_3 + fa}, 1);
-  p.net.segments = {fa, b.net.centers.size(2)};
-  p.prep = {a.prep[0], b.prep[0]};
-  return p;
 }
 
 // Trainable parameters of the backbone (everything but "stage" and "head") and of the head.
@@ -119,7 +90,7 @@ void expect_packed_equals_separate(const std::string& model) {
   SaliencyModel net = make_model(config);
   const ModelBatch a = batch_of(sphere_inputs(), config);
   const ModelBatch b = batch_of(strip_inputs(), config);
-  const ModelBatch ab = pack(a, b);
+  const ModelBatch ab = test_util::packed_batch_of(sphere_inputs(), strip_inputs(), config);
   calibrate_running_stats(net, ab);
   const int64_t fa = sphere_inputs().num_faces, fb = strip_inputs().num_faces;
 

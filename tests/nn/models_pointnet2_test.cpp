@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 
+#include "model_test_util.h"
 #include "support/test_helpers.h"
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/mesh_io.h"
@@ -20,20 +21,10 @@
 namespace texsal::nn {
 namespace {
 
-NetworkConfig config_for(const std::string& model, const std::string& stage = "geometry",
-                         double width = 1.0) {
-  NetworkConfig c;
-  c.model = model;
-  c.stage = stage;
-  c.width = width;
-  return c;
-}
-
-NetworkInputs inputs_of(const TexturedMesh& mesh) {
-  NetworkInputOptions opt;
-  opt.texture_size = 16;  // the point models' geometry inputs do not depend on it
-  return prepare_network_inputs(mesh, build_topology(mesh), opt);
-}
+using test_util::batch_of;
+using test_util::config_for;
+using test_util::inputs_of;
+using test_util::read_column;
 
 // Two meshes of different face counts, both with at least 1,024 faces.
 const NetworkInputs& sphere_inputs() {
@@ -43,30 +34,6 @@ const NetworkInputs& sphere_inputs() {
 const NetworkInputs& strip_inputs() {
   static const NetworkInputs in = inputs_of(test::open_strip(520));  // 1,040 faces
   return in;
-}
-
-// Two single-mesh batches packed into one (NetInputs::segments), geometry/colour stage.
-ModelBatch pack(const ModelBatch& a, const ModelBatch& b) {
-  ModelBatch p;
-  const int64_t fa = a.net.centers.size(2);
-  auto cat2 = [](const torch::Tensor& x, const torch::Tensor& y) {
-    return x.defined() ? torch::cat({x, y}, 2) : x;
-  };
-  p.net.centers = cat2(a.net.centers, b.net.centers);
-  p.net.normals = cat2(a.net.normals, b.net.normals);
-  p.net.corners = cat2(a.net.corners, b.net.corners);
-  p.net.colors = cat2(a.net.colors, b.net.colors);
-  p.net.neighbors = torch::cat({a.net.neighbors, b.net.neighbors + fa}, 1);
-  p.net.ring_1 = torch::cat({a.net.ring_1, b.net.ring_1 + fa}, 1);
-  p.net.ring_2 = torch::cat({a.net.ring_2, b.net.ring_2 + fa}, 1);
-  p.net.ring_3 = torch::cat({a.net.ring_3, b.net.ring_3 + fa}, 1);
-  p.net.segments = {fa, b.net.centers.size(2)};
-  p.prep = {a.prep[0], b.prep[0]};
-  return p;
-}
-
-ModelBatch batch_of(const NetworkInputs& in, const NetworkConfig& config) {
-  return single_mesh_batch(in, config, false, prepare_model_inputs(in, config));
 }
 
 // Trainable parameters per top-level submodule; the head (conv1, bn1, conv2) as "head".
@@ -186,7 +153,7 @@ TEST(PointNet2Models, PackedBatchEqualsSeparateMeshes) {
       const SaliencyModel net = make_model(config);
       const ModelBatch a = batch_of(sphere_inputs(), config);
       const ModelBatch b = batch_of(strip_inputs(), config);
-      const ModelBatch ab = pack(a, b);
+      const ModelBatch ab = test_util::packed_batch_of(sphere_inputs(), strip_inputs(), config);
       torch::NoGradGuard no_grad;
       // sal3d ends in a ReLU: a positive output bias keeps its outputs from all being 0.
       for (auto& p : net->named_parameters())
@@ -226,19 +193,11 @@ TEST(PointNet2Models, GradientsReachEveryParameter) {
       ASSERT_TRUE(p.value().grad().defined());
       EXPECT_TRUE(torch::isfinite(p.value().grad()).all().item<bool>());
       // The untextured sphere has one colour: the stage encoder's BatchNorm scales get none.
-      if (p.key().rfind("stage.", 0) != 0)
+      if (p.key().rfind("stage.", 0) != 0) {
         EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0);
+      }
     }
   }
-}
-
-std::vector<double> read_column(const std::string& path) {
-  std::ifstream f(path);
-  EXPECT_TRUE(f.good()) << path;
-  std::vector<double> v;
-  double x;
-  while (f >> x) v.push_back(x);
-  return v;
 }
 
 // The reference code's torch.save state_dict loads as it is and gives the reference's outputs.

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "model_test_util.h"
 #include "support/test_helpers.h"
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/npy.h"
@@ -32,22 +33,7 @@ nn::NetworkConfig pointnet_config(const std::string& stage = "geometry",
   return c;
 }
 
-NetworkInputs inputs_of(const TexturedMesh& mesh) {
-  NetworkInputOptions opt;
-  opt.texture_size = 16;
-  return prepare_network_inputs(mesh, build_topology(mesh), opt);
-}
-
-// Two meshes packed into one batch, as the trainer packs them (model_base.h).
-nn::ModelBatch packed(const nn::ModelBatch& a, const nn::ModelBatch& b) {
-  nn::ModelBatch p;
-  p.net.centers = torch::cat({a.net.centers, b.net.centers}, 2);
-  p.net.normals = torch::cat({a.net.normals, b.net.normals}, 2);
-  if (a.net.colors.defined()) p.net.colors = torch::cat({a.net.colors, b.net.colors}, 2);
-  p.net.segments = {a.net.segments[0], b.net.segments[0]};
-  p.prep = {nullptr, nullptr};
-  return p;
-}
+using nn::test_util::inputs_of;
 
 double max_abs_diff(const torch::Tensor& a, const torch::Tensor& b) {
   return (a.to(torch::kFloat64) - b.to(torch::kFloat64)).abs().max().item<double>();
@@ -112,9 +98,10 @@ TEST(PointNet, PackedBatchEqualsTheMeshesRunSeparately) {
   nn::NetworkConfig config = pointnet_config("color");
   config.width = 0.25;
   const nn::SaliencyModel model = nn::make_model(config);
-  const nn::ModelBatch a = nn::single_mesh_batch(inputs_of(test::icosphere(2)), config, false);
-  const nn::ModelBatch b = nn::single_mesh_batch(inputs_of(test::cube()), config, false);
-  const nn::ModelBatch ab = packed(a, b);
+  const NetworkInputs ia = inputs_of(test::icosphere(2)), ib = inputs_of(test::cube());
+  const nn::ModelBatch a = nn::single_mesh_batch(ia, config, false);
+  const nn::ModelBatch b = nn::single_mesh_batch(ib, config, false);
+  const nn::ModelBatch ab = nn::test_util::packed_batch_of(ia, ib, config);
   // Training steps move the running statistics away from (0, 1), so eval mode is not trivial.
   model->train();
   {
