@@ -5,52 +5,26 @@
 //
 //   build/bench/models_bench [repeats=3] [threads=0 (all cores)] [stages=geometry]
 //                            [models=all, comma-separated] [segments=166]
-#include <algorithm>
 #include <cstdio>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include "bench_util.h"
-#include "texsal/mesh/topology.h"
+#include "published_size.h"
 #include "texsal/nn/network_config.h"
 #include "texsal/nn/trainer.h"
-#include "texsal/texture/network_inputs.h"
 
 using namespace texsal;
-
-namespace {
-
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   const int repeats = argc > 1 ? std::atoi(argv[1]) : 3;
   const int threads = argc > 2 ? std::atoi(argv[2]) : 0;
-  const std::vector<std::string> stages = split(argc > 3 ? argv[3] : "geometry");
+  const std::vector<std::string> stages = bench::split_commas(argc > 3 ? argv[3] : "geometry");
   std::vector<std::string> models =
-      argc > 4 && std::string(argv[4]) != "all" ? split(argv[4]) : nn::model_names();
+      argc > 4 && std::string(argv[4]) != "all" ? bench::split_commas(argv[4]) : nn::model_names();
   const int segments = argc > 5 ? std::atoi(argv[5]) : 166;
-  const TexturedMesh mesh = bench::lat_long_sphere(segments, 100, 1024);
-  const Topology topo = build_topology(mesh);
-  const NetworkInputs in = prepare_network_inputs(mesh, topo);
-  std::vector<float> target(static_cast<size_t>(in.num_faces));
-  for (size_t f = 0; f < target.size(); ++f) target[f] = 0.5f + 0.4f * in.centers[3 * f + 1];
+  const bench::PublishedSizeSample sample = bench::published_size_sample(segments);
+  const NetworkInputs& in = sample.inputs;
   std::printf(
       "models_bench: %lld faces, texture %lldx%lld, %u hardware threads, threads=%d, median of %d "
       "runs after 1 warm-up\n\n",
@@ -66,10 +40,10 @@ int main(int argc, char** argv) {
       c.model = model;
       c.stage = stage;
       try {
-        const nn::ModelTimings t = nn::time_model(in, target, c, repeats, threads);
+        const nn::ModelTimings t = nn::time_model(in, sample.target, c, repeats, threads);
         std::printf("| %s | %s | %lld | %.3f s | %.3f s | %.3f s |\n", model.c_str(), stage.c_str(),
-                    static_cast<long long>(t.parameters), median(t.prepare), median(t.inference),
-                    median(t.step));
+                    static_cast<long long>(t.parameters), bench::median(t.prepare),
+                    bench::median(t.inference), bench::median(t.step));
       } catch (const std::exception& e) {
         std::printf("| %s | %s | failed: %s | | | |\n", model.c_str(), stage.c_str(), e.what());
       }

@@ -233,13 +233,6 @@ struct Totals {
   std::map<std::string, std::pair<double, double>> bounds;  // per mesh: model_bound free, capped
 };
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 double g_strength = kDefaultSaliencyStrength;
 int g_parts = kDefaultSimplifyParts;
 bool g_classical = false;
@@ -289,8 +282,8 @@ void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t
         a.push_back(bench::median_seconds(1, [&] { res = simplify(mesh, one); }));
         b.push_back(bench::median_seconds(1, [&] { res = simplify(mesh, o); }));
       }
-      *one_order_seconds = median(a);
-      r.seconds = median(b);
+      *one_order_seconds = bench::median(a);
+      r.seconds = bench::median(b);
     } else {
       r.seconds = bench::median_seconds(runs, [&] { res = simplify(mesh, o); });
     }
@@ -423,14 +416,14 @@ int main(int argc, char** argv) {
   std::printf(
       "median Mtri/s per row: texsal %.2f, texsal+saliency %.2f; at 8K: texsal %.2f, "
       "texsal+saliency %.2f\n",
-      median(totals.mtris_plain), median(totals.mtris_sal), median(totals.mtris_plain_8k),
-      median(totals.mtris_sal_8k));
+      bench::median(totals.mtris_plain), bench::median(totals.mtris_sal),
+      bench::median(totals.mtris_plain_8k), bench::median(totals.mtris_sal_8k));
   std::printf(
       "medians per row, same run: plain texsal with one global order (parts 1) takes %.2fx the "
       "time of parts %d (%zu rows where the first phase runs); texsal+saliency takes %.2fx "
       "meshoptimizer's time (all rows)\n",
-      median(totals.parts_speedup), g_parts, totals.parts_speedup.size(),
-      median(totals.time_vs_meshopt));
+      bench::median(totals.parts_speedup), g_parts, totals.parts_speedup.size(),
+      bench::median(totals.time_vs_meshopt));
   std::printf(
       "goals met, rows of %d: sal-RMS(sal)/sal-RMS(plain) <= 0.7: %d; Hausdorff(sal)/"
       "Hausdorff(plain) <= 1.3: %d; both: %d; colour(sal) <= meshopt: %d of %d (plain: %d); target "

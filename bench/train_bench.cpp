@@ -11,10 +11,8 @@
 #include <cstdio>
 #include <thread>
 
-#include "bench_util.h"
-#include "texsal/mesh/topology.h"
+#include "published_size.h"
 #include "texsal/nn/trainer.h"
-#include "texsal/texture/network_inputs.h"
 
 using namespace texsal;
 
@@ -22,18 +20,16 @@ int main(int argc, char** argv) {
   const int steps = argc > 1 ? std::atoi(argv[1]) : 3;
   const int threads = argc > 2 ? std::atoi(argv[2]) : 0;
   const int segments = argc > 3 ? std::atoi(argv[3]) : 166;
-  const TexturedMesh mesh = bench::lat_long_sphere(segments, 100, 1024);
-  const Topology topo = build_topology(mesh);
-  const NetworkInputs in = prepare_network_inputs(mesh, topo);
-  std::vector<float> target(static_cast<size_t>(in.num_faces));
-  for (size_t f = 0; f < target.size(); ++f) target[f] = 0.5f + 0.4f * in.centers[3 * f + 1];
+  const bench::PublishedSizeSample sample = bench::published_size_sample(segments);
+  const NetworkInputs& in = sample.inputs;
   std::printf(
       "train_bench: %lld faces, texture %lldx%lld, %u hardware threads, threads=%d, %d "
       "steps after 1 warm-up (median)\n",
       static_cast<long long>(in.num_faces), static_cast<long long>(in.texture_height),
       static_cast<long long>(in.texture_width), std::thread::hardware_concurrency(), threads,
       steps);
-  const nn::StepTimings t = nn::time_training_step(in, target, nn::NetworkConfig{}, steps, threads);
+  const nn::StepTimings t =
+      nn::time_training_step(in, sample.target, nn::NetworkConfig{}, steps, threads);
   std::vector<double> s = t.steps;
   std::sort(s.begin(), s.end());
   std::printf("  step (forward + backward + AdamW)  median %.3f s  min %.3f s  max %.3f s\n",
