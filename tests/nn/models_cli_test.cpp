@@ -3,6 +3,9 @@
 // take is named with the reason (and --skip-bad goes on), and texsal.json records the model.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "support/test_helpers.h"
@@ -98,6 +101,49 @@ TEST(ModelRegistry, CheckpointOfOneModelLoadedAsAnotherNamesBoth) {
                        dir + "/d.csv'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(read_face_values(dir + "/d.csv").size(), 5856u);
+}
+
+// The user's path for a reference code's weights: `texsal predict --model M --weights W.pt` on the
+// mesh of each reference vector (tests/data/models/<model>/, torch.save state_dicts of the
+// reference code) gives the reference's outputs, clamped at 0 as predict writes every comparison
+// model's map, within 1e-4.
+TEST(ModelRegistry, PredictWithAReferenceStateDictGivesTheReferenceOutputs) {
+  const std::string dir = test::temp_dir("reference_predict");
+  const std::string mesh = test::corpus_mesh("keenan-crane/spot/spot_textured.obj");
+  const std::vector<std::pair<std::string, std::string>> vectors = {
+      {"pointnet", "pointnet"},
+      {"pointnet2-ssg", "pointnet2-ssg"},
+      {"pointnet2-msg", "pointnet2-msg"},
+      {"sal3d", "sal3d"},
+      {"meshnet", "meshnet"},
+      {"meshnet++", "meshnet/meshnet2"}};
+  for (const auto& [model, folder] : vectors) {
+    SCOPED_TRACE(model);
+    const std::string vec = test::corpus_dir() + "/models/" + folder;
+    const std::string weights = test::gunzip_to_temp(vec + "/weights.pt.gz");
+    ASSERT_FALSE(weights.empty());
+    const std::string out = dir + "/" + folder.substr(folder.rfind('/') + 1) + ".csv";
+    const test::RunResult r = test::run_texsal("predict '" + mesh + "' --model " + model +
+                                               " --weights '" + weights + "' -o '" + out + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::vector<float> got = read_face_values(out);
+    const std::vector<float> expected = read_face_values(vec + "/expected.csv");
+    ASSERT_EQ(got.size(), 5856u);
+    ASSERT_EQ(expected.size(), got.size());
+    double max_diff = 0;
+    size_t positive = 0;
+    for (size_t f = 0; f < got.size(); ++f) {
+      max_diff = std::max(max_diff, std::abs(static_cast<double>(got[f]) -
+                                             std::max(0.0, static_cast<double>(expected[f]))));
+      positive += expected[f] > 0;
+    }
+    std::printf(
+        "texsal predict --model %s with the reference weights on Spot: max |texsal - "
+        "max(reference, 0)| %.3g (%zu of %zu reference values positive)\n",
+        model.c_str(), max_diff, positive, got.size());
+    EXPECT_LT(max_diff, 1e-4);
+    EXPECT_GT(positive, got.size() / 10);  // the comparison is not of zeros
+  }
 }
 
 TEST(ModelRegistry, MeshTooSmallForASamplingLevelIsNamedAndSkippable) {

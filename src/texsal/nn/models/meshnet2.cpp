@@ -31,11 +31,18 @@
 // conv_surface_n.alpha_beta_gamma_nonparam.{alpha,beta,gamma}. texsal draws both from fixed
 // generators seeded by the ring and the face index, and keeps them out of the model (neither
 // parameters nor buffers, so a reference state_dict loads once those keys are dropped): the drawn
-// ring slots once per mesh (prepare_meshnet2; the same mesh always gets the same samples, 63 bytes
+// ring slots once per mesh (prepare_meshnet2; the same mesh always gets the same samples, 84 bytes
 // per face), the barycentric weights per face index as the reference holds them, recomputed in
 // each forward. The directions are computed in forward from the (possibly rotated) centres and
 // corners, so the samples do not depend on the mesh's orientation. A face whose ring holds only
 // itself (an isolated triangle) is refused by index.
+//
+// Which face a draw picks depends on the order of the ring's entries, so the samples follow one
+// fixed order whatever order the inputs list the rings in (texsal's preprocessing: walk order):
+// ring_1 ascending, ring_2 and ring_3 built from it by the published rule
+// (docs/reference-network.md, section 3.5); the published preprocessing's own order wherever its
+// ring_1 is ascending, as on every face of Spot. Rows where that rule does not give the inputs'
+// faces (open and non-manifold meshes) keep the inputs' order.
 //
 // Computed differently from the reference, same values (float rounding aside): ConvFace applies
 // its 1x1 conv before the neighbour sum (sum_k W x_k + b = W sum_k x_k + b), so the gather moves
@@ -195,7 +202,11 @@ class RingMax : public torch::autograd::Function<RingMax> {
 // come from the ring rows in forward, their barycentric weights from barycentric_weights().
 struct MeshNet2Prep : ModelPrep {
   int64_t num_faces = 0;
+  /// Per ring [F * 3|ring|]: the slots of the inputs' ring rows the draws picked.
   std::array<std::vector<uint8_t>, 3> drawn_slots;
+  /// Per ring [F * |ring|]: entry j of the published order is slot slot_order[f * |ring| + j] of
+  /// the inputs' row (the appended "every neighbour once" samples, in that order).
+  std::array<std::vector<uint8_t>, 3> slot_order;
 };
 
 // splitmix64: a fixed, platform-independent generator (std:: distributions are not).
@@ -244,6 +255,70 @@ const std::vector<int64_t>& ring_of(const NetworkInputs& in, int r) {
 
 std::string ring_name(int r) {
   return "ring_" + std::to_string(r + 1);
+}
+
+// The published preprocessing's ring rows from texsal's: ring_1 ascending; ring_2 the ring_1 rows
+// of f's ring_1 faces, in that order, without f; ring_3 the ring_2 rows of f's ring_1 faces,
+// without the first two occurrences of each ring_1 face. Returns, per ring, the slot of the
+// inputs' row holding each entry of that order; the identity for a row the rule does not
+// reproduce as a multiset (fewer or other faces: open or non-manifold meshes).
+std::array<std::vector<uint8_t>, 3> published_slot_order(const NetworkInputs& in) {
+  const int64_t nf = in.num_faces;
+  std::array<std::vector<int64_t>, 3> pub;
+  pub[0] = in.ring_1;
+  for (int64_t f = 0; f < nf; ++f) std::sort(pub[0].begin() + 3 * f, pub[0].begin() + 3 * f + 3);
+  pub[1].assign(static_cast<size_t>(nf * 6), -1);
+  std::vector<int64_t> row;
+  for (int64_t f = 0; f < nf; ++f) {
+    row.clear();
+    for (int k = 0; k < 3; ++k)
+      for (int m = 0; m < 3; ++m) {
+        const int64_t h = pub[0][3 * pub[0][3 * f + k] + m];
+        if (h != f) row.push_back(h);
+      }
+    if (row.size() == 6) std::copy(row.begin(), row.end(), pub[1].begin() + 6 * f);
+  }
+  pub[2].assign(static_cast<size_t>(nf * 12), -1);
+  for (int64_t f = 0; f < nf; ++f) {
+    row.clear();
+    for (int k = 0; k < 3; ++k) {
+      const int64_t* r2 = pub[1].data() + 6 * pub[0][3 * f + k];
+      row.insert(row.end(), r2, r2 + 6);
+    }
+    for (int k = 0; k < 3; ++k) {
+      const int64_t g = pub[0][3 * f + k];
+      for (int n = 0; n < 2; ++n) {
+        const auto it = std::find(row.begin(), row.end(), g);
+        if (it != row.end()) row.erase(it);
+      }
+    }
+    if (row.size() == 12) std::copy(row.begin(), row.end(), pub[2].begin() + 12 * f);
+  }
+  std::array<std::vector<uint8_t>, 3> order;
+  for (int r = 0; r < 3; ++r) {
+    const int w = kRingWidth[r];
+    const std::vector<int64_t>& given = ring_of(in, r);
+    order[r].resize(static_cast<size_t>(nf * w));
+    for (int64_t f = 0; f < nf; ++f) {
+      uint8_t* out = order[r].data() + f * w;
+      const int64_t* want = pub[r].data() + f * w;
+      const int64_t* have = given.data() + f * w;
+      bool used[12] = {};
+      bool ok = true;
+      for (int j = 0; j < w && ok; ++j) {
+        int slot = 0;
+        while (slot < w && (used[slot] || have[slot] != want[j])) ++slot;
+        ok = slot < w;
+        if (ok) {
+          used[slot] = true;
+          out[j] = static_cast<uint8_t>(slot);
+        }
+      }
+      if (!ok)
+        for (int j = 0; j < w; ++j) out[j] = static_cast<uint8_t>(j);
+    }
+  }
+  return order;
 }
 
 }  // namespace
@@ -296,6 +371,7 @@ std::shared_ptr<const ModelPrep> prepare_meshnet2(const NetworkInputs& in, const
 
   auto prep = std::make_shared<MeshNet2Prep>();
   prep->num_faces = nf;
+  prep->slot_order = published_slot_order(in);
   for (int r = 0; r < 3; ++r) {
     const int w = kRingWidth[r], drawn = (kSamplesPerNeighbor - 1) * w;
     const std::vector<int64_t>& ring = ring_of(in, r);
@@ -305,8 +381,9 @@ std::shared_ptr<const ModelPrep> prepare_meshnet2(const NetworkInputs& in, const
     for (int64_t f = 0; f < nf; ++f) {
       SplitMix64 rng = stream(kSlotSeed, r, f);
       const int64_t* row = ring.data() + f * w;
+      const uint8_t* order = prep->slot_order[r].data() + f * w;
       double total = 0;
-      for (int j = 0; j < w; ++j) cumulative[j] = total += perimeter[row[j]];
+      for (int j = 0; j < w; ++j) cumulative[j] = total += perimeter[row[order[j]]];
       // By perimeter (uniformly if the ring's faces all have zero perimeter).
       for (int q = 0; q < drawn; ++q) {
         const double u = rng.uniform();
@@ -314,7 +391,7 @@ std::shared_ptr<const ModelPrep> prepare_meshnet2(const NetworkInputs& in, const
                                                                     cumulative.end(), u * total) -
                                                    cumulative.begin())
                                 : static_cast<int>(u * w);
-        slots[f * drawn + q] = static_cast<uint8_t>(std::min(j, w - 1));
+        slots[f * drawn + q] = order[std::min(j, w - 1)];
       }
     }
   }
@@ -542,20 +619,23 @@ class MeshNet2Impl : public SaliencyModelImpl {
     const std::array<const torch::Tensor*, 3> ring_rows = {&in.ring_1, &in.ring_2, &in.ring_3};
     for (int r = 0; r < 3; ++r) {
       const int w = kRingWidth[r], s = kSamplesPerNeighbor * w, drawn = s - w;
-      std::vector<uint8_t> slots;
+      std::vector<uint8_t> slots, every;
       slots.reserve(static_cast<size_t>(n * drawn));
+      every.reserve(static_cast<size_t>(n * w));
       std::vector<float> bw(static_cast<size_t>(n * s * 3));
       int64_t offset = 0;
       for (size_t i = 0; i < preps.size(); ++i) {
         const std::vector<uint8_t>& d = preps[i]->drawn_slots[r];
         slots.insert(slots.end(), d.begin(), d.end());
+        const std::vector<uint8_t>& o = preps[i]->slot_order[r];
+        every.insert(every.end(), o.begin(), o.end());
         barycentric_weights(r, segments[i], s, bw.data() + offset * s * 3);
         offset += segments[i];
       }
       const torch::Tensor rows = torch::arange(n, torch::kLong).unsqueeze(1) * w;  // [N,1]
       const torch::Tensor index = torch::cat(
           {rows + torch::from_blob(slots.data(), {n, drawn}, torch::kUInt8).to(torch::kLong),
-           rows + torch::arange(w, torch::kLong).unsqueeze(0)},
+           rows + torch::from_blob(every.data(), {n, w}, torch::kUInt8).to(torch::kLong)},
           1);  // [N,S] into the flattened ring rows
       const torch::Tensor flat = ring_rows[r]->reshape({-1}).cpu();
       faces[r] = flat.index_select(0, index.reshape({-1})).to(in.centers.device());
