@@ -5,13 +5,16 @@
 // preprocessing.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <random>
 
 #include "model_test_util.h"
 #include "support/test_helpers.h"
 #include "texsal/mesh/error.h"
+#include "texsal/mesh/mesh_io.h"
 #include "texsal/mesh/npy.h"
 #include "texsal/mesh/topology.h"
 #include "texsal/nn/checkpoint.h"
@@ -421,6 +424,49 @@ TEST(MeshNet2Model, SamplesAreFixedPerMeshAndFollowRotations) {
   const double diff = (c - a).abs().max().item<double>();
   std::printf("meshnet++ rotated mesh and rotated kernels vs the original: max abs %.3g\n", diff);
   EXPECT_LT(diff, 1e-9 * std::max(1.0, a.abs().max().item<double>()));
+  EXPECT_GT(a.std().item<double>(), 1e-2);
+}
+
+// The samples follow one ring order whatever order the inputs list the rings in: Spot's published
+// inputs with every ring row shuffled give the same output (float64, so only summation order
+// differs), and texsal's own preprocessing (walk order) the published inputs' output.
+TEST(MeshNet2Model, SamplesDoNotDependOnTheOrderOfRingRows) {
+  torch::manual_seed(8);
+  const NetworkConfig config = config_for("meshnet++", "geometry", 0.25);
+  SaliencyModel net = make_model(config);
+  net->to(torch::kFloat64);
+  const NetworkInputs published = spot_reference_inputs();
+  calibrate_running_stats(net, in_float64(batch_of(published, config)));
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor a = net->forward_batch(in_float64(batch_of(published, config)));
+
+  NetworkInputs shuffled = published;
+  std::mt19937 rng(3);
+  for (auto* ring : {&shuffled.ring_1, &shuffled.ring_2, &shuffled.ring_3}) {
+    const size_t w = ring->size() / static_cast<size_t>(shuffled.num_faces);
+    for (size_t f = 0; f < static_cast<size_t>(shuffled.num_faces); ++f)
+      std::shuffle(ring->begin() + f * w, ring->begin() + (f + 1) * w, rng);
+  }
+  const torch::Tensor b = net->forward_batch(in_float64(batch_of(shuffled, config)));
+  const double scale = std::max(1.0, a.abs().max().item<double>());
+  const double d_shuffled = (b - a).abs().max().item<double>();
+
+  const TexturedMesh spot = load_mesh(test::corpus_mesh("keenan-crane/spot/spot_textured.obj"));
+  NetworkInputs own = inputs_of(spot);
+  ASSERT_EQ(own.num_faces, published.num_faces);
+  ASSERT_NE(own.ring_2, published.ring_2);  // texsal lists the rings in another order
+  own.centers = published.centers;          // the same geometry to float rounding; compare rings
+  own.normals = published.normals;
+  own.corners = published.corners;
+  const torch::Tensor c = net->forward_batch(in_float64(batch_of(own, config)));
+  const double d_own = (c - a).abs().max().item<double>();
+  std::printf(
+      "meshnet++ on Spot, ring rows shuffled: max abs %.3g; texsal's ring order: %.3g "
+      "(outputs up to %.3g)\n",
+      d_shuffled, d_own, scale);
+  EXPECT_LT(d_shuffled, 1e-9 * scale);
+  EXPECT_LT(d_own, 1e-9 * scale);
   EXPECT_GT(a.std().item<double>(), 1e-2);
 }
 
