@@ -280,27 +280,33 @@ NetworkInputs spot_reference_inputs() {
   return in;
 }
 
-TEST(MeshNetModel, ReferenceWeightsGiveTheReferenceOutputs) {
-  const std::string dir = test::corpus_dir() + "/models/meshnet";
+// The reference code's state_dict (tests/data/models/<folder>/) on Spot's published inputs gives
+// the reference's outputs within 1e-4.
+void expect_reference_outputs(const std::string& model, const std::string& folder) {
+  const std::string dir = test::corpus_dir() + "/models/" + folder;
   const std::string weights = test::gunzip_to_temp(dir + "/weights.pt.gz");
   ASSERT_FALSE(weights.empty());
   const NetworkInputs in = spot_reference_inputs();
   ASSERT_EQ(in.num_faces, 5856);
   const std::vector<float> expected = read_face_values(dir + "/expected.csv", in.num_faces);
 
-  const NetworkConfig config = config_for("meshnet");
+  const NetworkConfig config = config_for(model);
   SaliencyModel net = make_model(config);
   load_state_dict(*net, read_torch_state_dict(weights), weights, config.describe());
   net->eval();
   torch::NoGradGuard no_grad;
-  const torch::Tensor out = net->forward_batch(single_mesh_batch(in, config, false));
+  const torch::Tensor out = net->forward_batch(batch_of(in, config));
   ASSERT_EQ(out.sizes(), (std::vector<int64_t>{1, in.num_faces}));
   const torch::Tensor ref = torch::tensor(expected).unsqueeze(0);
   const double diff = (out - ref).abs().max().item<double>();
-  std::printf("meshnet vs the reference on Spot (%lld faces): max abs %.3g (output std %.3g)\n",
-              static_cast<long long>(in.num_faces), diff, ref.std().item<double>());
+  std::printf("%s vs the reference on Spot (%lld faces): max abs %.3g (output std %.3g)\n",
+              model.c_str(), static_cast<long long>(in.num_faces), diff, ref.std().item<double>());
   EXPECT_LT(diff, 1e-4);
   EXPECT_GT(ref.std().item<double>(), 0.1);
+}
+
+TEST(MeshNetModel, ReferenceWeightsGiveTheReferenceOutputs) {
+  expect_reference_outputs("meshnet", "meshnet");
 }
 
 // ---- meshnet++ ------------------------------------------------------------------------------
@@ -341,26 +347,7 @@ TEST(MeshNet2Model, ParameterCountsAndNamesAreTheReferences) {
 // texsal's preprocessing draws (the script draws them the same way and hands them to the
 // reference's ConvSurface), so this checks every layer but the sampling itself.
 TEST(MeshNet2Model, ReferenceWeightsGiveTheReferenceOutputsOnTheSameSamples) {
-  const std::string dir = test::corpus_dir() + "/models/meshnet/meshnet2";
-  const std::string weights = test::gunzip_to_temp(dir + "/weights.pt.gz");
-  ASSERT_FALSE(weights.empty());
-  const NetworkInputs in = spot_reference_inputs();
-  const std::vector<float> expected = read_face_values(dir + "/expected.csv", in.num_faces);
-
-  const NetworkConfig config = config_for("meshnet++");
-  SaliencyModel net = make_model(config);
-  load_state_dict(*net, read_torch_state_dict(weights), weights, config.describe());
-  net->eval();
-  torch::NoGradGuard no_grad;
-  const torch::Tensor out =
-      net->forward_batch(single_mesh_batch(in, config, false, prepare_model_inputs(in, config)));
-  ASSERT_EQ(out.sizes(), (std::vector<int64_t>{1, in.num_faces}));
-  const torch::Tensor ref = torch::tensor(expected).unsqueeze(0);
-  const double diff = (out - ref).abs().max().item<double>();
-  std::printf("meshnet++ vs the reference on Spot (%lld faces): max abs %.3g (output std %.3g)\n",
-              static_cast<long long>(in.num_faces), diff, ref.std().item<double>());
-  EXPECT_LT(diff, 1e-4);
-  EXPECT_GT(ref.std().item<double>(), 0.1);
+  expect_reference_outputs("meshnet++", "meshnet/meshnet2");
 }
 
 TEST(MeshNet2Model, PackedBatchEqualsMeshesRunAlone) {
