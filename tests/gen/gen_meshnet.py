@@ -51,9 +51,7 @@ in their input, nothing else is decided.
 import argparse
 import collections
 import copy
-import gzip
 import importlib.util
-import io
 import json
 import math
 import os
@@ -64,6 +62,8 @@ import types
 
 import numpy as np
 import torch
+
+from gen_common import load_npy_gz, pow2_round
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DATA = os.path.normpath(os.path.join(HERE, "..", "data"))
@@ -87,10 +87,6 @@ MODELS = {
 HEAD_PARAMS = 279553
 SURFACES = ("conv_surface_1", "conv_surface_2", "conv_surface_3")
 
-
-def load_npy_gz(path):
-    with gzip.open(path, "rb") as f:
-        return np.load(io.BytesIO(f.read()))
 
 
 def spot(name):
@@ -147,12 +143,6 @@ def quantised_weights(model, gen):
                 d.copy_(ints(d.shape, 7) / 8)
                 assert (d.abs().sum(0) > 0).all(), name
 
-
-def pow2_round(v, bits=3):
-    """v > 0 rounded to `bits` mantissa bits."""
-    e = torch.floor(torch.log2(v))
-    step = torch.pow(2.0, e - bits)
-    return torch.round(v / step) * step
 
 
 def randomised_running_stats(model, runner, x, gen):

@@ -29,8 +29,6 @@ fix: every max pool and ReLU is continuous in its input.
 """
 import argparse
 import copy
-import gzip
-import io
 import json
 import math
 import os
@@ -42,15 +40,13 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from gen_common import load_npy_gz, pow2_round
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 DATA = os.path.normpath(os.path.join(HERE, "..", "data"))
 REFERENCE_REPO = "yanx27/Pointnet_Pointnet2_pytorch"
 EXPECTED_PARAMS = {3: 3527242, 6: 3527626, 9: 3528010}  # texsal's test asserts the first two
 
-
-def load_npy_gz(path):
-    with gzip.open(path, "rb") as f:
-        return np.load(io.BytesIO(f.read()))
 
 
 def build(models, channel):
@@ -84,12 +80,6 @@ def quantised_weights(model, gen):
         model.conv4.weight.mul_(0.25)
         model.conv4.bias.mul_(0.25)
 
-
-def pow2_round(v, bits=3):
-    """v > 0 rounded to `bits` mantissa bits."""
-    e = torch.floor(torch.log2(v))
-    step = torch.pow(2.0, e - bits)
-    return torch.round(v / step) * step
 
 
 def randomised_running_stats(model, x, gen):
