@@ -249,7 +249,9 @@ def texsal_samples(corners, ring, r):
     3|ring| draws of the ring's slots with probability proportional to the faces' perimeters
     (float64, from the float32 corner vectors), then the ring itself; per sample the barycentric
     weights 1 - sqrt(u1), sqrt(u1)(1 - u2), sqrt(u1) u2 (float32). One splitmix64 stream per
-    (ring, face) for the slots, one for the weights. Returns face ids [F,S] and weights [F,S,3]."""
+    (ring, face) for the slots, one for the weights. Returns face ids [F,S] and weights [F,S,3].
+    `ring` must be in the published preprocessing's order (Spot's published inputs are): texsal
+    maps other orders to that one before drawing (published_slot_order in meshnet2.cpp)."""
     nf, w = ring.shape
     s = 4 * w
     c = corners.astype(np.float64).reshape(nf, 3, 3)
