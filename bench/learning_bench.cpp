@@ -10,7 +10,7 @@
 // the geometry and texture stages on "texture". Prints one line per run (train loss first/last,
 // test CC, SIM, KLD, SE, seconds) and a Markdown table at the end.
 //
-//   build/bench/learning_bench [epochs=40] [meshes=20] [runs=all: name,name,...] [dir=/tmp/...]
+//   build/bench/learning_bench [epochs=150] [meshes=20] [runs=all: name,name,...] [dir=/tmp/...]
 //                              [threads=0]
 #include <algorithm>
 #include <chrono>
@@ -187,7 +187,7 @@ struct Run {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int epochs = argc > 1 ? std::atoi(argv[1]) : 40;
+  const int epochs = argc > 1 ? std::atoi(argv[1]) : 150;
   const int meshes = argc > 2 ? std::atoi(argv[2]) : 20;
   const std::string only = argc > 3 ? argv[3] : "all";
   const std::string dir =
