@@ -5,6 +5,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/range_option.h"
 #include "texsal/mesh/atomic_file.h"
 #include "texsal/mesh/curvature.h"
 #include "texsal/mesh/error.h"
@@ -41,29 +42,6 @@ std::vector<float> face_feature(const TexturedMesh& mesh, const std::string& nam
     return name == "gaussian-curvature" ? k.face_gaussian : k.face_mean;
   }
   throw InvalidInputError("--feature '" + name + "' is unknown; use one of: " + kFeatures);
-}
-
-HeatmapOptions parse_range(const std::string& range, bool is_feature) {
-  HeatmapOptions opt;
-  if (range.empty()) {
-    opt.range = is_feature ? RangeMode::kPercentile : RangeMode::kMinMax;
-  } else if (range == "minmax") {
-    opt.range = RangeMode::kMinMax;
-  } else if (range == "percentile") {
-    opt.range = RangeMode::kPercentile;
-  } else {
-    const size_t comma = range.find(',');
-    try {
-      if (comma == std::string::npos) throw std::invalid_argument("no comma");
-      opt.lo = std::stof(range.substr(0, comma));
-      opt.hi = std::stof(range.substr(comma + 1));
-    } catch (const std::exception&) {
-      throw InvalidInputError("--range '" + range +
-                              "': use minmax, percentile or LO,HI (e.g. 0,1)");
-    }
-    opt.range = RangeMode::kFixed;
-  }
-  return opt;
 }
 
 }  // namespace

@@ -1,0 +1,256 @@
+// texsal render MESH [--values A.csv --label "..."]... -o OUT.png
+// Publication figures: the textured mesh, heat maps of per-face values, or heat maps blended over
+// the texture, one row per map and one column per turntable view, each row with its label and
+// colour bar. Ray-traced with Embree (texsal/render).
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "cli/canvas.h"
+#include "cli/commands.h"
+#include "cli/range_option.h"
+#include "texsal/mesh/atomic_file.h"
+#include "texsal/mesh/error.h"
+#include "texsal/mesh/image.h"
+#include "texsal/mesh/mesh_io.h"
+#include "texsal/render/renderer.h"
+#include "texsal/saliency/face_values.h"
+
+namespace texsal::cli {
+
+namespace {
+
+struct RenderArgs {
+  std::string mesh;
+  std::vector<std::string> values;
+  std::vector<std::string> labels;
+  std::string output;
+  std::string mode;
+  float blend = 0.6f;
+  int views = 1;
+  double azimuth = 30, elevation = 15, distance = 0, fov = 30;
+  std::string size = "800x800";
+  std::string colormap = "turbo";
+  std::string range;
+  bool smooth = false;
+  bool transparent = false;
+  std::string background = "ffffff";
+  int samples = 3;
+  int threads = 0;
+};
+
+void parse_size(const std::string& s, int* w, int* h) {
+  const size_t x = s.find('x');
+  try {
+    if (x == std::string::npos) throw std::invalid_argument("no x");
+    size_t used = 0;
+    *w = std::stoi(s.substr(0, x), &used);
+    if (used != x) throw std::invalid_argument("width");
+    *h = std::stoi(s.substr(x + 1), &used);
+    if (used != s.size() - x - 1) throw std::invalid_argument("height");
+  } catch (const std::exception&) {
+    throw InvalidInputError("--size '" + s + "': use WIDTHxHEIGHT in pixels, e.g. 800x800");
+  }
+  if (*w < 16 || *h < 16 || *w > 8192 || *h > 8192)
+    throw InvalidInputError("--size '" + s + "': each side must lie between 16 and 8192 pixels");
+}
+
+std::array<uint8_t, 3> parse_rgb(const std::string& hex) {
+  std::string h = hex;
+  if (!h.empty() && h[0] == '#') h = h.substr(1);
+  if (h.size() != 6 || h.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos)
+    throw InvalidInputError("--background '" + hex + "': use six hex digits, e.g. ffffff");
+  std::array<uint8_t, 3> c;
+  for (int k = 0; k < 3; ++k)
+    c[k] = static_cast<uint8_t>(std::stoi(h.substr(2 * k, 2), nullptr, 16));
+  return c;
+}
+
+// An RGBA figure, drawn into with the 3x5 font of canvas.h.
+struct Figure {
+  Image img;
+  Figure(int w, int h, std::array<uint8_t, 3> bg, bool transparent) {
+    img.width = w;
+    img.height = h;
+    img.channels = 4;
+    img.pixels.resize(static_cast<size_t>(w) * h * 4);
+    for (size_t i = 0; i < img.pixels.size(); i += 4) {
+      img.pixels[i] = bg[0];
+      img.pixels[i + 1] = bg[1];
+      img.pixels[i + 2] = bg[2];
+      img.pixels[i + 3] = transparent ? 0 : 255;
+    }
+  }
+  void set(int x, int y, Rgb c) {
+    if (x < 0 || y < 0 || x >= img.width || y >= img.height) return;
+    uint8_t* p = &img.pixels[(static_cast<size_t>(y) * img.width + x) * 4];
+    p[0] = c[0];
+    p[1] = c[1];
+    p[2] = c[2];
+    p[3] = 255;
+  }
+  void paste(const Image& panel, int x0, int y0) {
+    for (int y = 0; y < panel.height; ++y)
+      for (int x = 0; x < panel.width; ++x) {
+        const uint8_t* s = panel.pixel(x, y);
+        uint8_t* d = &img.pixels[(static_cast<size_t>(y0 + y) * img.width + x0 + x) * 4];
+        std::copy(s, s + 4, d);
+      }
+  }
+  void text(int x, int y, const std::string& s, int scale, Rgb c) {
+    for (char ch : s) {
+      const char* g = glyph(ch);
+      for (int r = 0; r < 5; ++r)
+        for (int k = 0; k < 3; ++k)
+          if (g[r * 3 + k] == '1')
+            for (int yy = 0; yy < scale; ++yy)
+              for (int xx = 0; xx < scale; ++xx) set(x + k * scale + xx, y + r * scale + yy, c);
+      x += 4 * scale;
+    }
+  }
+};
+
+std::string number(float v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", static_cast<double>(v));
+  return buf;
+}
+
+void add_render_command(CLI::App& app) {
+  auto a = std::make_shared<RenderArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "render", "Draw the textured mesh and heat maps of per-face values as a PNG figure");
+  cmd->add_option("mesh", a->mesh, "Mesh file (.obj, .gltf, .glb)")->required();
+  cmd->add_option("--values", a->values,
+                  "Per-face CSV (one value per line, the mesh's face order); repeat for several "
+                  "maps side by side");
+  cmd->add_option("--label", a->labels, "Label of each --values map, in the same order");
+  cmd->add_option("-o,--output", a->output, "Output .png")->required();
+  cmd->add_option("--mode", a->mode,
+                  "textured, heat or blend (default: heat with --values, else textured)");
+  cmd->add_option("--blend", a->blend, "Weight of the heat map over the texture in blend mode")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--views", a->views, "Turntable views per map (azimuth steps of 360/N)")
+      ->check(CLI::Range(1, 36))
+      ->capture_default_str();
+  cmd->add_option("--azimuth", a->azimuth, "Degrees about +y; 0 looks at the +z side")
+      ->capture_default_str();
+  cmd->add_option("--elevation", a->elevation, "Degrees above the horizontal")
+      ->check(CLI::Range(-90.0, 90.0))
+      ->capture_default_str();
+  cmd->add_option("--distance", a->distance,
+                  "Eye distance in bounding radii (0: fit the mesh to the view)")
+      ->capture_default_str();
+  cmd->add_option("--fov", a->fov, "Vertical field of view, degrees")->capture_default_str();
+  cmd->add_option("--size", a->size, "Each view's size, WIDTHxHEIGHT")->capture_default_str();
+  cmd->add_option("--colormap", a->colormap, "turbo or viridis")->capture_default_str();
+  cmd->add_option("--range", a->range,
+                  "Colour range per map: minmax (default), percentile or LO,HI");
+  cmd->add_flag("--smooth", a->smooth, "Interpolate the heat map between vertices");
+  cmd->add_flag("--transparent", a->transparent, "Transparent background");
+  cmd->add_option("--background", a->background, "Background colour, hex RRGGBB")
+      ->capture_default_str();
+  cmd->add_option("--samples", a->samples,
+                  "Anti-aliasing: samples x samples rays on silhouettes and creases")
+      ->check(CLI::Range(1, 8))
+      ->capture_default_str();
+  cmd->add_option("--threads", a->threads, "Threads (0: all cores)")->capture_default_str();
+  cmd->callback([a]() {
+    if (file_extension(a->output) != ".png")
+      throw InvalidInputError(a->output + ": texsal render writes .png");
+    if (!a->labels.empty() && a->labels.size() != a->values.size())
+      throw InvalidInputError("--label is given " + std::to_string(a->labels.size()) +
+                              " times for " + std::to_string(a->values.size()) +
+                              " --values maps; give one label per map, or none");
+    render::RenderOptions ro;
+    parse_size(a->size, &ro.width, &ro.height);
+    ro.colormap = parse_colormap(a->colormap);
+    ro.background = parse_rgb(a->background);
+    ro.transparent = a->transparent;
+    ro.smooth_heat = a->smooth;
+    ro.samples = a->samples;
+    ro.threads = a->threads;
+    ro.blend = a->blend;
+    const std::string mode = a->mode.empty() ? (a->values.empty() ? "textured" : "heat") : a->mode;
+    if (mode == "textured") {
+      ro.mode = render::Shading::kTextured;
+    } else if (mode == "heat") {
+      ro.mode = render::Shading::kHeat;
+    } else if (mode == "blend") {
+      ro.mode = render::Shading::kBlend;
+    } else {
+      throw InvalidInputError("--mode '" + mode + "': use textured, heat or blend");
+    }
+    if (ro.mode != render::Shading::kTextured && a->values.empty())
+      throw InvalidInputError("--mode " + mode + " needs at least one --values map");
+    const HeatmapOptions range = parse_range(a->range, false);
+    const render::OrbitOptions base{a->azimuth, a->elevation, a->distance, a->fov};
+    (void)render::orbit_camera(render::BoundingSphere{}, base, 1.0);  // checks fov and distance
+
+    const TexturedMesh mesh = load_mesh(a->mesh);
+    if (ro.mode != render::Shading::kHeat && !mesh.has_uvs())
+      std::fprintf(stderr,
+                   "texsal: warning: %s has no texture coordinates: the textured picture shows "
+                   "its base colours with shading\n",
+                   a->mesh.c_str());
+    std::vector<std::vector<float>> maps;
+    for (const std::string& v : a->values) maps.push_back(read_face_values(v, mesh.num_faces()));
+    const render::Renderer renderer(mesh);
+
+    const int rows = std::max<int>(1, static_cast<int>(maps.size()));
+    const bool heat = ro.mode != render::Shading::kTextured;
+    const bool labels = !a->labels.empty();
+    const int scale = std::max(2, ro.height / 200);
+    const int label_h = labels ? 9 * scale : 0, bar_h = heat ? 14 * scale : 0;
+    const int row_h = label_h + ro.height + bar_h;
+    Figure fig(a->views * ro.width, rows * row_h, ro.background, ro.transparent);
+    const Rgb ink = {30, 30, 30};
+    for (int r = 0; r < rows; ++r) {
+      const std::vector<float>* values = maps.empty() ? nullptr : &maps[r];
+      render::RenderOptions o = ro;
+      if (values != nullptr) {
+        std::vector<float> unused;
+        const auto lohi = normalize_values(*values, range, &unused);
+        o.lo = lohi[0];
+        o.hi = lohi[1];
+      }
+      const int y0 = r * row_h;
+      if (labels) fig.text(2 * scale, y0 + 2 * scale, a->labels[r], scale, ink);
+      render::Frame last;
+      for (int v = 0; v < a->views; ++v) {
+        render::OrbitOptions orbit = base;
+        orbit.azimuth = a->azimuth + 360.0 * v / a->views;
+        const render::Camera cam = render::orbit_camera(renderer.sphere(), orbit,
+                                                        static_cast<double>(ro.width) / ro.height);
+        last = renderer.render(cam, o, values);
+        fig.paste(last.image, v * ro.width, y0 + label_h);
+      }
+      if (heat) {
+        // The colour bar under the row, with its range at the ends.
+        const int by = y0 + label_h + ro.height + 2 * scale, bw = std::min(ro.width / 2, 400);
+        const int bx = (fig.img.width - bw) / 2;
+        for (int x = 0; x < bw; ++x) {
+          const auto c = colormap_rgb(o.colormap, static_cast<float>(x) / (bw - 1));
+          for (int y = 0; y < 4 * scale; ++y) fig.set(bx + x, by + y, {c[0], c[1], c[2]});
+        }
+        const std::string lo = number(last.lo), hi = number(last.hi);
+        fig.text(bx - Canvas::text_width(lo, scale) - 2 * scale, by, lo, scale, ink);
+        fig.text(bx + bw + 2 * scale, by, hi, scale, ink);
+      }
+    }
+    ensure_parent_directory(a->output);
+    const std::vector<uint8_t> png = encode_png(fig.img);
+    write_file_atomic(a->output, png.data(), png.size());
+    std::printf("wrote %s: %dx%d, %d map%s x %d view%s of %s (%d faces)\n", a->output.c_str(),
+                fig.img.width, fig.img.height, rows, rows == 1 ? "" : "s", a->views,
+                a->views == 1 ? "" : "s", a->mesh.c_str(), mesh.num_faces());
+  });
+}
+
+}  // namespace
+
+TEXSAL_REGISTER_COMMAND(35, add_render_command);
+
+}  // namespace texsal::cli
