@@ -67,6 +67,21 @@ inline const char* glyph(char c) {
 }
 // clang-format on
 
+/// Draws `s` in the 3x5 font at (x, y), each font pixel a scale x scale block, by calling
+/// set(x, y) for every pixel it covers; 4 x scale pixels per character.
+template <typename SetPixel>
+void draw_text(int x, int y, const std::string& s, int scale, SetPixel&& set) {
+  for (char ch : s) {
+    const char* g = glyph(ch);
+    for (int r = 0; r < 5; ++r)
+      for (int k = 0; k < 3; ++k)
+        if (g[r * 3 + k] == '1')
+          for (int yy = 0; yy < scale; ++yy)
+            for (int xx = 0; xx < scale; ++xx) set(x + k * scale + xx, y + r * scale + yy);
+    x += 4 * scale;
+  }
+}
+
 struct Canvas {
   int w, h;
   std::vector<uint8_t> px;
@@ -103,14 +118,7 @@ struct Canvas {
     }
   }
   void text(int x, int y, const std::string& s, int scale, Rgb c) {
-    for (char ch : s) {
-      const char* g = glyph(ch);
-      for (int r = 0; r < 5; ++r)
-        for (int k = 0; k < 3; ++k)
-          if (g[r * 3 + k] == '1')
-            rect(x + k * scale, y + r * scale, x + (k + 1) * scale - 1, y + (r + 1) * scale - 1, c);
-      x += 4 * scale;
-    }
+    draw_text(x, y, s, scale, [&](int gx, int gy) { set(gx, gy, c); });
   }
   /// The canvas as PNG bytes (it is left empty).
   std::vector<uint8_t> encode_png() {

@@ -67,7 +67,7 @@ std::array<uint8_t, 3> parse_rgb(const std::string& hex) {
   return c;
 }
 
-// An RGBA figure, drawn into with the 3x5 font of canvas.h.
+// An RGBA figure, written into with the 3x5 font of canvas.h (draw_text).
 struct Figure {
   Image img;
   Figure(int w, int h, std::array<uint8_t, 3> bg, bool transparent) {
@@ -99,15 +99,7 @@ struct Figure {
       }
   }
   void text(int x, int y, const std::string& s, int scale, Rgb c) {
-    for (char ch : s) {
-      const char* g = glyph(ch);
-      for (int r = 0; r < 5; ++r)
-        for (int k = 0; k < 3; ++k)
-          if (g[r * 3 + k] == '1')
-            for (int yy = 0; yy < scale; ++yy)
-              for (int xx = 0; xx < scale; ++xx) set(x + k * scale + xx, y + r * scale + yy, c);
-      x += 4 * scale;
-    }
+    draw_text(x, y, s, scale, [&](int gx, int gy) { set(gx, gy, c); });
   }
 };
 
