@@ -20,23 +20,23 @@ struct Renderer::Impl {
   WeldResult weld;
   std::vector<Eigen::Vector3f> face_normal;    // unit, counter-clockwise
   std::vector<Eigen::Vector3f> vertex_normal;  // per welded vertex, area-weighted, unit
-  std::vector<float> vertex_area;              // per welded vertex: a third of its faces' areas
+  std::vector<float> face_area;
 
   explicit Impl(const TexturedMesh& m)
       : mesh(m), device("threads=2"), scene(device, m), weld(weld_positions(m)) {
     const int32_t nf = m.num_faces();
     face_normal.resize(nf);
     vertex_normal.assign(weld.num_welded, Eigen::Vector3f::Zero());
-    vertex_area.assign(weld.num_welded, 0.f);
+    face_area.resize(nf);
     for (int32_t f = 0; f < nf; ++f) {
       const Eigen::Vector3f a = scene.corner(f, 0), b = scene.corner(f, 1), c = scene.corner(f, 2);
       const Eigen::Vector3f n = (b - a).cross(c - a);  // |n| = twice the area
       const float len = n.norm();
       face_normal[f] = len > 0 ? Eigen::Vector3f(n / len) : Eigen::Vector3f::Zero();
+      face_area[f] = len / 2;
       for (int k = 0; k < 3; ++k) {
         const int32_t v = weld.faces[3 * f + k];
         vertex_normal[v] += n;
-        vertex_area[v] += len / 6;
       }
     }
     for (Eigen::Vector3f& n : vertex_normal) {
@@ -108,10 +108,7 @@ Frame Renderer::render(const Camera& camera, const RenderOptions& o,
   if (heat && o.smooth_heat) {
     std::vector<double> sum(m.weld.num_welded, 0.0), area(m.weld.num_welded, 0.0);
     for (int32_t f = 0; f < nf; ++f) {
-      const double a = 0.5 * (m.scene.corner(f, 1) - m.scene.corner(f, 0))
-                                 .cross(m.scene.corner(f, 2) - m.scene.corner(f, 0))
-                                 .norm() +
-                       1e-30;
+      const double a = m.face_area[f] + 1e-30;
       for (int k = 0; k < 3; ++k) {
         const int32_t v = m.weld.faces[3 * f + k];
         sum[v] += a * (*face_values)[f];
