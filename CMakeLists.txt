@@ -17,6 +17,8 @@ option(TEXSAL_BUILD_BENCH "Build the benchmarks (bench/)" ON)
 option(TEXSAL_BUILD_FUZZ "Build the libFuzzer targets (fuzz/, needs clang)" OFF)
 option(TEXSAL_WITH_TORCH "Build the LibTorch network module (src/texsal/nn)" ON)
 option(TEXSAL_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(TEXSAL_REQUIRE_VIEWER
+       "Fail when web/node_modules lacks the web viewer's packages (scripts/setup sets it)" OFF)
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(TexsalModule)
 

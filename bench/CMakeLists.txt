@@ -1,7 +1,8 @@
 find_package(benchmark QUIET)
 file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp")
 # Benches of modules that are not built (no LibTorch, skipped modules) are left out.
-set(_bench_modules "network:nn" "train:nn" "models:nn" "learning:nn" "gaze:gaze" "simplify:simplify" "geometry:geometry")
+set(_bench_modules "network:nn" "train:nn" "models:nn" "learning:nn" "gaze:gaze" "simplify:simplify" "geometry:geometry"
+    "render:render" "viewer:render")
 foreach(pair ${_bench_modules})
   string(REPLACE ":" ";" pair "${pair}")
   list(GET pair 0 bench)
@@ -23,7 +24,8 @@ foreach(src ${bench_sources})
   # tests/support holds the generated meshes tests and benches share (lat_long_sphere.h).
   target_include_directories(${name} PRIVATE "${PROJECT_SOURCE_DIR}/tests")
   target_compile_definitions(${name} PRIVATE TEXSAL_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/data"
-                                             TEXSAL_BINARY_PATH="$<TARGET_FILE:texsal>")
+                                             TEXSAL_BINARY_PATH="$<TARGET_FILE:texsal>"
+                                             TEXSAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   texsal_warnings(${name})
 endforeach()
 

@@ -140,15 +140,15 @@ std::string make_dataset(const std::string& root, const std::string& kind, int n
         std::vector<float> next(h.size());
         for (int f = 0; f < m.num_faces(); ++f) {
           float sum = h[f];
-          int n = 1;
+          int count = 1;
           for (int k = 0; k < 3; ++k) {
             const int32_t g = topo.edge_neighbors[3 * f + k];
             if (g >= 0 && g != f) {
               sum += h[g];
-              ++n;
+              ++count;
             }
           }
-          next[f] = sum / n;
+          next[f] = sum / count;
         }
         h.swap(next);
       }

@@ -21,3 +21,23 @@ endforeach()
 texsal_add_test_suite(cli DEPS ${_all_modules} nlohmann_json::nlohmann_json)
 # The test corpus itself (tests/data/MANIFEST.txt, THIRD_PARTY.md credits).
 texsal_add_test_suite(corpus DEPS texsal::mesh)
+
+# The web viewer in a real browser (web/test/, label "browser"): Debian's chromium driven by
+# playwright-core from web/node_modules, opening the page that `texsal view` writes for spot.
+if(TEXSAL_HAVE_VIEWER)
+  find_program(TEXSAL_NODE node)
+  find_program(TEXSAL_CHROMIUM NAMES chromium chromium-browser)
+  if(TEXSAL_NODE AND TEXSAL_CHROMIUM AND EXISTS "${PROJECT_SOURCE_DIR}/web/node_modules/playwright-core")
+    add_test(NAME Viewer.Browser
+             COMMAND "${TEXSAL_NODE}" --test --test-concurrency=1 --test-reporter=spec
+                     "${PROJECT_SOURCE_DIR}/web/test/viewer.test.mjs")
+    set_tests_properties(Viewer.Browser PROPERTIES
+      LABELS browser TIMEOUT 600
+      ENVIRONMENT "TEXSAL_BIN=$<TARGET_FILE:texsal>;TEXSAL_MESH=${PROJECT_SOURCE_DIR}/data/samples/spot/spot_textured.obj;TEXSAL_CHROMIUM=${TEXSAL_CHROMIUM}")
+  elseif(TEXSAL_REQUIRE_VIEWER)
+    message(FATAL_ERROR "the browser tests need node, chromium and web/node_modules/playwright-core: "
+                        "run scripts/setup, which installs them")
+  else()
+    message(WARNING "no node, chromium or playwright-core: the browser tests are not built")
+  endif()
+endif()

@@ -1,6 +1,7 @@
 file(GLOB cli_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
 # Commands of skipped modules (TEXSAL_SKIP_MODULES) are left out.
-set(_cli_command_modules "gaze:gaze" "simulate:gaze" "simplify:simplify" "render:render")
+set(_cli_command_modules "gaze:gaze" "simulate:gaze" "simplify:simplify" "render:render"
+                          "view:render" "view:gaze")
 foreach(pair ${_cli_command_modules})
   string(REPLACE ":" ";" pair "${pair}")
   list(GET pair 0 command)
@@ -25,6 +26,7 @@ set(_cli_modules ${TEXSAL_BUILT_MODULES})
 list(REMOVE_ITEM _cli_modules nn)
 add_library(texsal_cli_common OBJECT ${_cli_common})
 target_link_libraries(texsal_cli_common PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(texsal_cli_common PRIVATE TEXSAL_VERSION="${PROJECT_VERSION}")
 foreach(module ${_cli_modules})
   target_link_libraries(texsal_cli_common PRIVATE texsal::${module})
 endforeach()

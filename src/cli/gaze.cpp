@@ -16,10 +16,12 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "cli/figure.h"
 #include "texsal/gaze/gaze_maps.h"
 #include "texsal/mesh/atomic_file.h"
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/mesh_io.h"
+#include "texsal/render/viewer.h"
 #include "texsal/saliency/face_values.h"
 #include "texsal/util/parallel.h"
 
@@ -78,6 +80,46 @@ std::string fixations_csv(const GazeStudy& study) {
     }
   }
   return s;
+}
+
+// DIR/view.html (saliency and dwell, the fixations, the stimulus's turntable) and DIR/saliency.png
+// (the saliency from three turntable views with the fixations as dots), for a study written with
+// -o. A build without the web viewer leaves view.html out with a note.
+void write_gaze_pictures(const fs::path& dir, const TexturedMesh& mesh, const Stimulus& stimulus,
+                         const GazeStudy& study) {
+  render::ViewerOptions vo;
+  vo.title = fs::path(stimulus.mesh_path).filename().string();
+  vo.summary = std::to_string(mesh.num_faces()) + " faces, " +
+               std::to_string(study.participants.size()) + " participants";
+  vo.turntable_axis = {stimulus.axis.x(), stimulus.axis.y(), stimulus.axis.z()};
+  vo.turntable_deg_per_s = stimulus.deg_per_s;
+  FigureOptions fo;
+  for (const ParticipantMaps& p : study.participants)
+    for (const FixationRecord& f : p.fixations) {
+      if (f.face < 0) continue;  // its sample did not hit the mesh
+      const std::array<float, 3> b = {static_cast<float>(f.barycentric[0]),
+                                      static_cast<float>(f.barycentric[1]),
+                                      static_cast<float>(f.barycentric[2])};
+      const float seconds = static_cast<float>(f.ivt.duration_s());
+      vo.fixations.push_back({f.face, b, seconds});
+      fo.dots.push_back({f.face, b});
+      fo.dot_seconds.push_back(seconds);
+    }
+  if (render::viewer_available()) {
+    render::write_viewer((dir / "view.html").string(), mesh,
+                         {{"saliency", study.saliency}, {"dwell (s)", study.fixation_map}}, vo);
+  } else {
+    std::fprintf(stderr,
+                 "texsal gaze: view.html left out: this build has no web viewer (run "
+                 "scripts/setup, then rebuild)\n");
+  }
+  fo.render.width = fo.render.height = 360;
+  fo.render.mode = render::Shading::kHeat;
+  fo.views = 3;
+  const render::Renderer renderer(mesh);
+  const Image figure = compose_figure(renderer, {{"saliency", &study.saliency}}, fo);
+  const std::vector<uint8_t> png = encode_png(figure);
+  write_file_atomic((dir / "saliency.png").string(), png.data(), png.size());
 }
 
 nlohmann::json participant_json(const ParticipantMaps& p) {
@@ -233,7 +275,7 @@ void run_gaze(const GazeArgs& a) {
     dataset_mesh_dir = cond_dir / mesh_name;
   }
   LoadOptions load;
-  load.load_images = copy_mesh;
+  load.load_images = copy_mesh || a.dataset.empty();  // the pictures of -o show the texture
   const TexturedMesh mesh = load_mesh(stimulus.mesh_path, load);
 
   const size_t total = logs.size();
@@ -274,6 +316,7 @@ void run_gaze(const GazeArgs& a) {
                       });
       write_file_atomic((staging / "fixations.csv").string(), fixations_csv(study));
       write_file_atomic((staging / "report.json").string(), report.dump(2) + "\n");
+      write_gaze_pictures(staging, mesh, stimulus, study);
     } else {
       const fs::path sal = staging / "SaliencyMap" / a.condition;
       const fs::path fix = staging / "FixationMap";
@@ -322,7 +365,7 @@ void add_gaze_command(CLI::App& app) {
       ->required();
   cmd->add_option("-o,--output", a->output,
                   "Output folder: saliency.csv, fixation_map.csv, participants/, fixations.csv, "
-                  "report.json");
+                  "report.json, view.html, saliency.png");
   cmd->add_option("--dataset", a->dataset,
                   "Write into the published dataset layout under ROOT instead of -o");
   cmd->add_option("--condition", a->condition, "Dataset condition (SaliencyMap/<NAME>/)");

@@ -3,12 +3,14 @@
 // the texture, one row per map and one column per turntable view, each row with its label and
 // colour bar. Ray-traced with Embree (texsal/render).
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
 
-#include "cli/canvas.h"
 #include "cli/commands.h"
+#include "cli/figure.h"
+#include "cli/fixations_csv.h"
 #include "cli/range_option.h"
 #include "texsal/mesh/atomic_file.h"
 #include "texsal/mesh/error.h"
@@ -38,6 +40,7 @@ struct RenderArgs {
   std::string background = "ffffff";
   int samples = 3;
   int threads = 0;
+  std::string fixations;
 };
 
 void parse_size(const std::string& s, int* w, int* h) {
@@ -65,48 +68,6 @@ std::array<uint8_t, 3> parse_rgb(const std::string& hex) {
   for (int k = 0; k < 3; ++k)
     c[k] = static_cast<uint8_t>(std::stoi(h.substr(2 * k, 2), nullptr, 16));
   return c;
-}
-
-// An RGBA figure, written into with the 3x5 font of canvas.h (draw_text).
-struct Figure {
-  Image img;
-  Figure(int w, int h, std::array<uint8_t, 3> bg, bool transparent) {
-    img.width = w;
-    img.height = h;
-    img.channels = 4;
-    img.pixels.resize(static_cast<size_t>(w) * h * 4);
-    for (size_t i = 0; i < img.pixels.size(); i += 4) {
-      img.pixels[i] = bg[0];
-      img.pixels[i + 1] = bg[1];
-      img.pixels[i + 2] = bg[2];
-      img.pixels[i + 3] = transparent ? 0 : 255;
-    }
-  }
-  void set(int x, int y, Rgb c) {
-    if (x < 0 || y < 0 || x >= img.width || y >= img.height) return;
-    uint8_t* p = &img.pixels[(static_cast<size_t>(y) * img.width + x) * 4];
-    p[0] = c[0];
-    p[1] = c[1];
-    p[2] = c[2];
-    p[3] = 255;
-  }
-  void paste(const Image& panel, int x0, int y0) {
-    for (int y = 0; y < panel.height; ++y)
-      for (int x = 0; x < panel.width; ++x) {
-        const uint8_t* s = panel.pixel(x, y);
-        uint8_t* d = &img.pixels[(static_cast<size_t>(y0 + y) * img.width + x0 + x) * 4];
-        std::copy(s, s + 4, d);
-      }
-  }
-  void text(int x, int y, const std::string& s, int scale, Rgb c) {
-    draw_text(x, y, s, scale, [&](int gx, int gy) { set(gx, gy, c); });
-  }
-};
-
-std::string number(float v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", static_cast<double>(v));
-  return buf;
 }
 
 void add_render_command(CLI::App& app) {
@@ -149,6 +110,8 @@ void add_render_command(CLI::App& app) {
       ->check(CLI::Range(1, 8))
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "Threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--fixations", a->fixations,
+                  "fixations.csv from texsal gaze: dots on the surface, sized by duration");
   cmd->callback([a]() {
     if (file_extension(a->output) != ".png")
       throw InvalidInputError(a->output + ": texsal render writes .png");
@@ -189,54 +152,28 @@ void add_render_command(CLI::App& app) {
                    a->mesh.c_str());
     std::vector<std::vector<float>> maps;
     for (const std::string& v : a->values) maps.push_back(read_face_values(v, mesh.num_faces()));
+    FigureOptions fo;
+    fo.render = ro;
+    fo.orbit = base;
+    fo.views = a->views;
+    fo.range = range;
+    if (!a->fixations.empty())
+      for (const render::ViewerOptions::Fixation& f :
+           read_fixations_csv(a->fixations, mesh.num_faces())) {
+        fo.dots.push_back({f.face, f.barycentric});
+        fo.dot_seconds.push_back(f.duration_s);
+      }
+    std::vector<FigureRow> rows;
+    for (size_t i = 0; i < maps.size(); ++i)
+      rows.push_back({a->labels.empty() ? std::string() : a->labels[i], &maps[i]});
     const render::Renderer renderer(mesh);
-
-    const int rows = std::max<int>(1, static_cast<int>(maps.size()));
-    const bool heat = ro.mode != render::Shading::kTextured;
-    const bool labels = !a->labels.empty();
-    const int scale = std::max(2, ro.height / 200);
-    const int label_h = labels ? 9 * scale : 0, bar_h = heat ? 14 * scale : 0;
-    const int row_h = label_h + ro.height + bar_h;
-    Figure fig(a->views * ro.width, rows * row_h, ro.background, ro.transparent);
-    const Rgb ink = {30, 30, 30};
-    for (int r = 0; r < rows; ++r) {
-      const std::vector<float>* values = maps.empty() ? nullptr : &maps[r];
-      render::RenderOptions o = ro;
-      if (values != nullptr) {
-        std::vector<float> unused;
-        const auto lohi = normalize_values(*values, range, &unused);
-        o.lo = lohi[0];
-        o.hi = lohi[1];
-      }
-      const int y0 = r * row_h;
-      if (labels) fig.text(2 * scale, y0 + 2 * scale, a->labels[r], scale, ink);
-      render::Frame last;
-      for (int v = 0; v < a->views; ++v) {
-        render::OrbitOptions orbit = base;
-        orbit.azimuth = a->azimuth + 360.0 * v / a->views;
-        const render::Camera cam = render::orbit_camera(renderer.sphere(), orbit,
-                                                        static_cast<double>(ro.width) / ro.height);
-        last = renderer.render(cam, o, values);
-        fig.paste(last.image, v * ro.width, y0 + label_h);
-      }
-      if (heat) {
-        // The colour bar under the row, with its range at the ends.
-        const int by = y0 + label_h + ro.height + 2 * scale, bw = std::min(ro.width / 2, 400);
-        const int bx = (fig.img.width - bw) / 2;
-        for (int x = 0; x < bw; ++x) {
-          const auto c = colormap_rgb(o.colormap, static_cast<float>(x) / (bw - 1));
-          for (int y = 0; y < 4 * scale; ++y) fig.set(bx + x, by + y, {c[0], c[1], c[2]});
-        }
-        const std::string lo = number(last.lo), hi = number(last.hi);
-        fig.text(bx - Canvas::text_width(lo, scale) - 2 * scale, by, lo, scale, ink);
-        fig.text(bx + bw + 2 * scale, by, hi, scale, ink);
-      }
-    }
+    const Image figure = compose_figure(renderer, rows, fo);
+    const int nrows = std::max<int>(1, static_cast<int>(maps.size()));
     ensure_parent_directory(a->output);
-    const std::vector<uint8_t> png = encode_png(fig.img);
+    const std::vector<uint8_t> png = encode_png(figure);
     write_file_atomic(a->output, png.data(), png.size());
     std::printf("wrote %s: %dx%d, %d map%s x %d view%s of %s (%d faces)\n", a->output.c_str(),
-                fig.img.width, fig.img.height, rows, rows == 1 ? "" : "s", a->views,
+                figure.width, figure.height, nrows, nrows == 1 ? "" : "s", a->views,
                 a->views == 1 ? "" : "s", a->mesh.c_str(), mesh.num_faces());
   });
 }

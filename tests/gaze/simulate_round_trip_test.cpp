@@ -12,6 +12,7 @@
 #include "support/test_helpers.h"
 #include "texsal/gaze/gaze_maps.h"
 #include "texsal/mesh/geometry.h"
+#include "texsal/mesh/image.h"
 #include "texsal/mesh/mesh_io.h"
 
 namespace fs = std::filesystem;
@@ -113,6 +114,12 @@ TEST(SimulateRoundTrip, RecoveredMapCorrelatesWithTheAttentionMap) {
       double total = 0;
       for (float d : dwell) total += d;
       EXPECT_GT(total, 16 * 24 * 0.5);  // most of each 24 s is spent fixating the mesh
+      // The study's pictures: the page with both maps and every fixation, and the figure.
+      const std::string page = test::read_text(out + "/view.html");
+      EXPECT_NE(page.find("\"label\":\"dwell (s)\""), std::string::npos);
+      EXPECT_NE(page.find("16 participants"), std::string::npos);
+      const Image fig = load_image(out + "/saliency.png");
+      EXPECT_EQ(fig.width, 3 * 360);
     }
   }
   EXPECT_GE(ccs.back(), 0.8);

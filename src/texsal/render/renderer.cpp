@@ -70,6 +70,40 @@ bool Renderer::has_uvs() const {
   return impl_->mesh.has_uvs();
 }
 
+std::vector<Renderer::ScreenPoint> Renderer::project(
+    const Camera& camera, int width, int height,
+    const std::vector<std::pair<int32_t, std::array<float, 3>>>& surface_points) const {
+  const Eigen::Vector3d f = camera.forward();
+  const Eigen::Vector3d r = f.cross(camera.up).normalized();
+  const Eigen::Vector3d u = r.cross(f);
+  const double half_h = std::tan(camera.fov * M_PI / 360);
+  const double half_w = half_h * width / static_cast<double>(height);
+  std::vector<ScreenPoint> out;
+  out.reserve(surface_points.size());
+  for (const auto& [face, b] : surface_points) {
+    ScreenPoint s;
+    if (face < 0 || face >= impl_->mesh.num_faces())
+      throw InvalidInputError("a surface point lies on face " + std::to_string(face) +
+                              " but the mesh has " + std::to_string(impl_->mesh.num_faces()) +
+                              " faces");
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) p += b[k] * impl_->scene.corner(face, k).cast<double>();
+    const Eigen::Vector3d d = p - camera.eye;
+    const double depth = d.dot(f);
+    if (depth > 0) {
+      s.x = (d.dot(r) / depth / half_w + 1) * width / 2;
+      s.y = (1 - d.dot(u) / depth / half_h) * height / 2;
+      Ray ray;
+      ray.origin = camera.eye.cast<float>();
+      ray.dir = d.normalized().cast<float>();
+      const Hit hit = impl_->scene.intersect(ray);
+      s.visible = hit.face == kNone || hit.t >= d.norm() - 2e-3 * sphere_.radius;
+    }
+    out.push_back(s);
+  }
+  return out;
+}
+
 namespace {
 
 struct Sample {

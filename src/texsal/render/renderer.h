@@ -61,6 +61,18 @@ class Renderer {
   Frame render(const Camera& camera, const RenderOptions& options,
                const std::vector<float>* face_values = nullptr) const;
 
+  /// Where surface points (face f at barycentric b, the mesh's frame) land in a width x height
+  /// image of `camera`: pixel coordinates (as Camera::ray takes them) and whether the point is
+  /// seen, i.e. the first surface along its ray from the eye is within 0.2 % of the bounding
+  /// radius of it (the fixation dots of texsal render --fixations).
+  struct ScreenPoint {
+    double x = 0, y = 0;
+    bool visible = false;
+  };
+  std::vector<ScreenPoint> project(
+      const Camera& camera, int width, int height,
+      const std::vector<std::pair<int32_t, std::array<float, 3>>>& surface_points) const;
+
   const BoundingSphere& sphere() const { return sphere_; }
   /// Whether the mesh has texture coordinates (textured mode falls back to its base colours).
   bool has_uvs() const;
