@@ -1,7 +1,7 @@
 file(GLOB cli_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
 # Commands of skipped modules (TEXSAL_SKIP_MODULES) are left out.
-set(_cli_command_modules "gaze:gaze" "simulate:gaze" "simplify:simplify" "render:render"
-                          "view:render" "view:gaze")
+set(_cli_command_modules "gaze:gaze" "simulate:gaze" "simplify:simplify" "simplify:render" "render:render"
+                          "view:render" "view:gaze" "gaze:render")
 foreach(pair ${_cli_command_modules})
   string(REPLACE ":" ";" pair "${pair}")
   list(GET pair 0 command)

@@ -137,13 +137,13 @@ inline Image compose_figure(const render::Renderer& renderer, const std::vector<
           render::orbit_camera(renderer.sphere(), orbit, static_cast<double>(ro.width) / ro.height);
       last = renderer.render(cam, o, values);
       if (!fo.dots.empty()) {
-        // Radius from 0.4 % to 1.6 % of the view's height, growing with the square root of the
+        // Radius from 0.3 % to 1.1 % of the view's height, growing with the square root of the
         // duration (the dot's area with the duration); hidden fixations are left out.
         const auto at = renderer.project(cam, ro.width, ro.height, fo.dots);
         for (size_t i = 0; i < fo.dots.size(); ++i) {
           if (!at[i].visible) continue;
           const double share = longest > 0 ? std::sqrt(fo.dot_seconds[i] / longest) : 1.0;
-          draw_dot(last.image, at[i].x, at[i].y, ro.height * (0.004 + 0.012 * share));
+          draw_dot(last.image, at[i].x, at[i].y, ro.height * (0.003 + 0.008 * share));
         }
       }
       fig.paste(last.image, v * ro.width, y0 + label_h);
@@ -160,6 +160,22 @@ inline Image compose_figure(const render::Renderer& renderer, const std::vector<
       fig.text(bx - Canvas::text_width(lo, scale) - 2 * scale, by, lo, scale, ink);
       fig.text(bx + bw + 2 * scale, by, hi, scale, ink);
     }
+  }
+  return std::move(fig.img);
+}
+
+/// RGBA images one above the other, left-aligned, on `background` (opaque).
+inline Image stack_vertically(const std::vector<Image>& parts, std::array<uint8_t, 3> background) {
+  int w = 0, h = 0;
+  for (const Image& p : parts) {
+    w = std::max(w, p.width);
+    h += p.height;
+  }
+  Figure fig(w, h, background, false);
+  int y = 0;
+  for (const Image& p : parts) {
+    fig.paste(p, 0, y);
+    y += p.height;
   }
   return std::move(fig.img);
 }

@@ -12,9 +12,10 @@
 
 namespace texsal::cli {
 
-/// The face, barycentric coordinates and duration of every fixation in `path`, checked against
-/// `num_faces`. Throws IOError when it cannot be read and InvalidInputError, naming the file and
-/// line, for a missing column, a malformed number or a face the mesh does not have.
+/// The face, barycentric coordinates and duration of every fixation in `path` on the mesh (rows
+/// with face -1, fixations that missed it, are left out), checked against `num_faces`. Throws
+/// IOError when it cannot be read and InvalidInputError, naming the file and line, for a missing
+/// column, a malformed number or a face the mesh does not have.
 inline std::vector<render::ViewerOptions::Fixation> read_fixations_csv(const std::string& path,
                                                                        int32_t num_faces) {
   std::ifstream in(path);
@@ -56,6 +57,7 @@ inline std::vector<render::ViewerOptions::Fixation> read_fixations_csv(const std
       throw InvalidInputError(where + ": expected " + std::to_string(header.size()) +
                               " comma-separated fields with numbers in face, duration_s, b0-b2");
     }
+    if (f.face == -1) continue;  // texsal gaze's mark for a fixation off the mesh
     if (f.face < 0 || f.face >= num_faces)
       throw InvalidInputError(where + ": face " + std::to_string(f.face) + " but the mesh has " +
                               std::to_string(num_faces) +

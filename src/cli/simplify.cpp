@@ -6,6 +6,7 @@
 // Everything is computed before anything is written, and each file is written atomically.
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -14,6 +15,7 @@
 #include "texsal/mesh/atomic_file.h"
 #include "texsal/mesh/error.h"
 #include "texsal/mesh/mesh_io.h"
+#include "texsal/render/viewer.h"
 #include "texsal/saliency/classical.h"
 #include "texsal/saliency/face_values.h"
 #include "texsal/simplify/quality.h"
@@ -41,6 +43,7 @@ struct SimplifyArgs {
   std::string provenance;
   std::string saliency_out;
   std::string picture;
+  std::string view;
   int64_t report_samples = 100000;
 };
 
@@ -72,6 +75,14 @@ void run_simplify(const SimplifyArgs& a) {
   }
   if (!a.picture.empty() && file_extension(a.picture) != ".png") {
     throw InvalidInputError(a.picture + ": --picture writes a .png");
+  }
+  if (!a.view.empty() && file_extension(a.view) != ".html") {
+    throw InvalidInputError(a.view + ": --view writes an .html page");
+  }
+  if (!a.view.empty() && !render::viewer_available()) {
+    throw InvalidInputError(
+        "--view: this texsal was built without the web viewer (no web/node_modules at build "
+        "time): run scripts/setup, which installs it, then rebuild");
   }
   if ((a.faces < 0) == (a.ratio < 0)) {
     throw InvalidInputError("simplify: give exactly one of --faces N or --ratio R");
@@ -176,6 +187,23 @@ void run_simplify(const SimplifyArgs& a) {
                                    : ", strength " + std::to_string(std::lround(opt.strength)))});
     picture_png = picture_side_by_side(panels, 512).encode_png();
   }
+  std::string view_html;
+  if (!a.view.empty()) {
+    // Input and output side by side, each with its saliency (the output's carried).
+    std::vector<render::ViewerModel> models(2);
+    models[0] = {"input, " + std::to_string(mesh.num_faces()) + " faces", &mesh, {}, {}};
+    models[1] = {"output, " + std::to_string(res.mesh.num_faces()) + " faces", &res.mesh, {}, {}};
+    if (!opt.saliency.empty()) {
+      models[0].maps.push_back({"saliency", opt.saliency});
+      models[1].maps.push_back({"saliency", res.saliency});
+    }
+    render::ViewerOptions vo;
+    vo.title = std::filesystem::path(a.mesh).filename().string() + " simplified";
+    vo.summary =
+        std::to_string(mesh.num_faces()) + " -> " + std::to_string(res.mesh.num_faces()) + " faces";
+    vo.generator = std::string("texsal ") + TEXSAL_VERSION;
+    view_html = render::viewer_html(models, vo);
+  }
   std::string prov_text;
   for (int32_t f : res.provenance) prov_text += std::to_string(f) + "\n";
 
@@ -200,10 +228,15 @@ void run_simplify(const SimplifyArgs& a) {
     ensure_parent_directory(a.picture);
     write_file_atomic(a.picture, picture_png.data(), picture_png.size());
   }
-  std::printf("%s: %s in %.3f s; wrote %s%s%s%s\n", a.mesh.c_str(), res.message.c_str(), seconds,
+  if (!a.view.empty()) {
+    ensure_parent_directory(a.view);
+    write_file_atomic(a.view, view_html);
+  }
+  std::printf("%s: %s in %.3f s; wrote %s%s%s%s%s\n", a.mesh.c_str(), res.message.c_str(), seconds,
               a.output.c_str(), sal_out.empty() ? "" : (", " + sal_out).c_str(),
               a.report.empty() ? "" : (", " + a.report).c_str(),
-              a.picture.empty() ? "" : (", " + a.picture).c_str());
+              a.picture.empty() ? "" : (", " + a.picture).c_str(),
+              a.view.empty() ? "" : (", " + a.view).c_str());
   if (res.nonmanifold_edges > 0) {
     std::printf("note: %lld non-manifold edges: their vertices were kept fixed\n",
                 static_cast<long long>(res.nonmanifold_edges));
@@ -256,6 +289,9 @@ void add_simplify_command(CLI::App& app) {
                   "CSV of the input face each output face came from (one per line)");
   cmd->add_option("--picture", a->picture,
                   "PNG of the input and the output side by side: texture, shading and edges");
+  cmd->add_option("--view", a->view,
+                  "HTML page (texsal view) of the input and the output side by side, with the "
+                  "saliency and the output's carried saliency");
   cmd->add_option("--saliency-out", a->saliency_out,
                   "Carried per-face saliency of the output (default: OUT.saliency.csv)");
   cmd->callback([a, cmd]() {

@@ -14,9 +14,12 @@
 
 #include "cli/canvas.h"
 #include "cli/commands.h"
+#include "cli/figure.h"
 #include "cli/progress.h"
 #include "texsal/mesh/atomic_file.h"
 #include "texsal/mesh/error.h"
+#include "texsal/mesh/mesh_io.h"
+#include "texsal/saliency/face_values.h"
 #ifdef TEXSAL_WITH_TORCH
 #include "texsal/nn/trainer.h"
 #endif
@@ -265,6 +268,34 @@ void apply_recipe(TrainArgs* a, const CLI::App& cmd) {
   if (unset("--kld-weight")) o.kld_weight = 0;
 }
 
+// RUNDIR/test_figure.png: the best model's prediction under the ground truth, for the first
+// kFigureMeshes meshes of the test split (results.json's test_items), two opposite views each.
+void write_test_figure(const std::string& run) {
+  constexpr size_t kFigureMeshes = 4;
+  const nlohmann::json results =
+      nlohmann::json::parse(std::ifstream(std::filesystem::path(run) / "results.json"));
+  std::vector<Image> parts;
+  for (const nlohmann::json& item : results["test_items"]) {
+    if (parts.size() == kFigureMeshes) break;
+    const std::string name = item["name"];
+    const TexturedMesh mesh = load_mesh(item["mesh"].get<std::string>());
+    const std::vector<float> gt = read_face_values(item["target"], mesh.num_faces());
+    const std::vector<float> pred = read_face_values(
+        (std::filesystem::path(run) / "test_predictions" / (name + ".csv")).string(),
+        mesh.num_faces());
+    FigureOptions fo;
+    fo.render.width = fo.render.height = 240;
+    fo.render.mode = render::Shading::kHeat;
+    fo.views = 2;
+    const render::Renderer renderer(mesh);
+    parts.push_back(compose_figure(
+        renderer, {{name + " ground truth", &gt}, {name + " prediction", &pred}}, fo));
+  }
+  const std::vector<uint8_t> png = encode_png(stack_vertically(parts, {255, 255, 255}));
+  write_file_atomic((std::filesystem::path(run) / "test_figure.png").string(), png.data(),
+                    png.size());
+}
+
 void run_train(TrainArgs& a, const CLI::App& cmd) {
   apply_recipe(&a, cmd);
   if (!a.config.empty()) apply_config(a.config, &a, cmd);
@@ -323,8 +354,9 @@ void run_train(TrainArgs& a, const CLI::App& cmd) {
     std::printf("\ntest split (%zu meshes), best model:\n\n%s\n", result.test.meshes.size(),
                 markdown_table({result.test}).c_str());
   }
+  if (!result.test.meshes.empty()) write_test_figure(run);
   std::printf("wrote %s/{best.pt,last.pt,metrics.jsonl,curves.png,results.json%s}\n", run.c_str(),
-              result.test.meshes.empty() ? "" : ",results.md,test_predictions/");
+              result.test.meshes.empty() ? "" : ",results.md,test_predictions/,test_figure.png");
 }
 
 void add_train_command(CLI::App& app) {

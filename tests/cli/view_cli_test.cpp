@@ -62,7 +62,8 @@ std::string fixations(const std::string& dir, int face = 5855) {
                           "p1,0.5,1.5,1.0," +
                               std::to_string(face) +
                               ",1,0,0,0,0,0,0,0\n"
-                              "p2,0.2,0.3,0.1,2000,0.5,0.5,0,0,0,0,0,0\n");
+                              "p2,0.2,0.3,0.1,2000,0.5,0.5,0,0,0,0,0,0\n"
+                              "p2,0.4,0.6,0.2,-1,0,0,0,0,0,0,0,0\n");  // off the mesh: left out
 }
 
 TEST(ViewCli, WritesOnePageWithEveryMapTheTurntableAndTheFixations) {

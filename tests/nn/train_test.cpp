@@ -15,6 +15,7 @@
 #include "support/blob_dataset.h"
 #include "support/lat_long_sphere.h"
 #include "support/test_helpers.h"
+#include "texsal/mesh/image.h"
 #include "texsal/mesh/mesh_io.h"
 #include "texsal/nn/checkpoint.h"
 #include "texsal/nn/network.h"
@@ -68,6 +69,10 @@ TEST(Train, LossDecreasesAndBeatsConstantOnHeldOutMeshes) {
   EXPECT_NE(test::read_text(dir + "/run/results.md").find("| CC"), std::string::npos);
   EXPECT_TRUE(test::file_exists(dir + "/run/test_predictions/mesh8.csv"));
   EXPECT_TRUE(test::file_exists(dir + "/run/curves.png"));
+  // Ground truth over prediction for both test meshes: 2 views of 240 px, 2 x 2 rows.
+  const Image fig = load_image(dir + "/run/test_figure.png");
+  EXPECT_EQ(fig.width, 2 * 240);
+  EXPECT_EQ(fig.height, 2 * 2 * (18 + 240 + 28));
   // A second run reuses the preprocessing cache.
   const test::RunResult again =
       test::run_texsal("train --dataset '" + root + "' -o '" + dir + "/run2' --cache '" + dir +

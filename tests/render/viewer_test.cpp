@@ -91,8 +91,10 @@ TEST(Viewer, ThePageHoldsTheMeshAndMapsAsThePageReadsThem) {
   EXPECT_NE(html.find("three.js"), std::string::npos);  // the bundled licence header is kept
   EXPECT_LT(html.size(), 3'000'000u);
 
-  const nlohmann::json meta = nlohmann::json::parse(element(html, "texsal-meta"));
+  const nlohmann::json page = nlohmann::json::parse(element(html, "texsal-meta"));
   const std::vector<uint8_t> blob = unbase64(element(html, "texsal-blob"));
+  ASSERT_EQ(page["models"].size(), 1u);
+  const nlohmann::json& meta = page["models"][0];
   EXPECT_EQ(meta["faces"], nf);
   const std::vector<int32_t> order = section<int32_t>(blob, meta["face"]);
   ASSERT_EQ(order.size(), static_cast<size_t>(nf));
@@ -118,15 +120,36 @@ TEST(Viewer, ThePageHoldsTheMeshAndMapsAsThePageReadsThem) {
   EXPECT_EQ(section<float>(blob, meta["maps"][1]["values"]), maps[1].values);
 
   // The texture travels as the file's own PNG bytes.
-  ASSERT_EQ(meta["images"].size(), 1u);
-  EXPECT_EQ(meta["images"][0]["mime"], "image/png");
-  EXPECT_EQ(section<uint8_t>(blob, meta["images"][0]["bytes"]), mesh.images[0].encoded);
+  ASSERT_EQ(page["images"].size(), 1u);
+  EXPECT_EQ(page["images"][0]["mime"], "image/png");
+  EXPECT_EQ(section<uint8_t>(blob, page["images"][0]["bytes"]), mesh.images[0].encoded);
 
   // The fixation sits on corner 0 of face 17.
   ASSERT_EQ(meta["fixations"].size(), 1u);
   EXPECT_FLOAT_EQ(meta["fixations"][0][0].get<float>(), mesh.position(mesh.face_vertex(17, 0)).x());
   EXPECT_FLOAT_EQ(meta["fixations"][0][3].get<float>(), 0.25f);
-  EXPECT_EQ(meta["colormaps"]["turbo"].size(), 768u);
+  EXPECT_EQ(page["colormaps"]["turbo"].size(), 768u);
+}
+
+TEST(Viewer, SeveralMeshesShareTheirImagesAndKeepTheirOwnMaps) {
+  const TexturedMesh& mesh = spot();
+  TexturedMesh copy = mesh;  // as simplify's output: the same images, other faces
+  copy.faces.resize(3 * 100);
+  copy.face_uvs.resize(3 * 100);
+  copy.face_materials.resize(100);
+  std::vector<ViewerModel> models(2);
+  models[0] = {"input", &mesh, {{"saliency", std::vector<float>(mesh.num_faces(), 0.5f)}}, {}};
+  models[1] = {"output", &copy, {{"saliency", std::vector<float>(100, 2.f)}}, {}};
+  const std::string html = viewer_html(models, {});
+  const nlohmann::json page = nlohmann::json::parse(element(html, "texsal-meta"));
+  ASSERT_EQ(page["models"].size(), 2u);
+  EXPECT_EQ(page["images"].size(), 1u);  // one copy of the texture
+  EXPECT_EQ(page["models"][1]["name"], "output");
+  EXPECT_EQ(page["models"][1]["faces"], 100);
+  EXPECT_EQ(page["models"][1]["maps"][0]["hi"], 2.f);
+  EXPECT_EQ(page["models"][1]["materials"][0]["image"], 0);
+  models[1].maps[0].values.resize(99);
+  EXPECT_THROW(viewer_html(models, {}), InvalidInputError);
 }
 
 TEST(Viewer, TextCannotBreakOutOfItsElements) {
@@ -141,9 +164,9 @@ TEST(Viewer, TextCannotBreakOutOfItsElements) {
   EXPECT_NE(html.find("&lt;b&gt;spot&lt;/b&gt; &amp; &quot;co&quot;"), std::string::npos);
   EXPECT_EQ(html.find("alert(1)</script>"), std::string::npos);
   const nlohmann::json meta = nlohmann::json::parse(element(html, "texsal-meta"));
-  EXPECT_EQ(meta["maps"][0]["label"], maps[0].label);  // the label itself is unchanged
+  EXPECT_EQ(meta["models"][0]["maps"][0]["label"], maps[0].label);  // the label is unchanged
   // A constant map still has a range the page can divide by.
-  EXPECT_EQ(meta["maps"][0]["lo"], 1.f);
+  EXPECT_EQ(meta["models"][0]["maps"][0]["lo"], 1.f);
 }
 
 TEST(Viewer, BadInputSaysWhat) {

@@ -114,6 +114,31 @@ TEST(SimplifyCli, PictureShowsInputSaliencyAndOutputSideBySide) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/t.obj"));
 }
 
+TEST(SimplifyCli, ViewPageShowsInputAndOutputWithTheirSaliency) {
+  const std::string dir = test::temp_dir("simplify-cli-view");
+  const test::RunResult r = test::run_texsal("simplify '" + spot() + "' --faces 800 --predict -o " +
+                                             dir + "/s.obj --view " + dir + "/s.html");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string html = test::read_text(dir + "/s.html");
+  const size_t at = html.find("id=\"texsal-meta\">");
+  ASSERT_NE(at, std::string::npos);
+  const size_t begin = html.find('>', at) + 1;
+  const nlohmann::json meta =
+      nlohmann::json::parse(html.substr(begin, html.find("</script>", begin) - begin));
+  ASSERT_EQ(meta["models"].size(), 2u);
+  EXPECT_EQ(meta["models"][0]["faces"], 5856);
+  EXPECT_EQ(meta["models"][1]["faces"], 800);
+  EXPECT_EQ(meta["models"][1]["name"], "output, 800 faces");
+  EXPECT_EQ(meta["models"][0]["maps"][0]["label"], "saliency");
+  EXPECT_EQ(meta["models"][1]["maps"][0]["label"], "saliency");
+  EXPECT_EQ(meta["images"].size(), 1u);  // the output's copy of the texture is not sent twice
+  const test::RunResult bad = test::run_texsal("simplify '" + spot() + "' --faces 800 -o " + dir +
+                                               "/t.obj --view " + dir + "/t.png");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("--view writes an .html page"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/t.obj"));
+}
+
 TEST(SimplifyCli, ThreadsFlagGivesTheSameMesh) {
   const std::string dir = test::temp_dir("simplify-cli-threads");
   for (const char* t : {"1", "2"}) {

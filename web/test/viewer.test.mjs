@@ -34,6 +34,11 @@ const html = join(dir, 'spot.html');
 execFileSync(bin, ['view', meshPath, '--values', join(dir, 'ramp.csv'), '--label', 'ramp',
   '--values', join(dir, 'steps.csv'), '--label', 'steps', '-o', html], { stdio: 'pipe' });
 const url = pathToFileURL(html).href;
+// simplify's page: the input and the 1,000-face output, each with its (carried) saliency.
+const simplified = join(dir, 'simplified.html');
+execFileSync(bin, ['simplify', meshPath, '--faces', '1000', '--predict', '-o', join(dir, 's.obj'),
+  '--view', simplified], { stdio: 'pipe' });
+const carried = readFileSync(join(dir, 's.saliency.csv'), 'utf8').trim().split('\n').map(Number);
 
 let browser;
 const errors = [];
@@ -162,6 +167,22 @@ test('switching maps sets the range to the new map\'s own, and the PNG button sa
   assert.ok(s.covered > 0.05, `the saved PNG: ${JSON.stringify(s)}`);
   assert.ok(Math.abs(s.covered - shown.covered) < 0.01 && Math.abs(s.heatShare - shown.heatShare) < 0.03,
     `saved ${JSON.stringify(s)} vs shown ${JSON.stringify(shown)}`);
+  await page.close();
+  assert.deepEqual(errors, []);
+});
+
+test('simplify\'s page shows input and output side by side, each face with its own value', async () => {
+  const page = await openPage(browser.context, `${pathToFileURL(simplified).href}?model=1&face=10`, errors);
+  assert.equal(await page.textContent('#face-model'), 'output, 1000 faces');
+  const shown = await faceShown(page);
+  assert.equal(shown.index, 10);
+  assert.ok(Math.abs(shown.values[0] - carried[10]) < 1e-5, `${shown.values[0]} vs ${carried[10]}`);
+  const labels = await page.$$eval('#labels div', (d) => d.map((x) => x.textContent));
+  assert.deepEqual(labels, ['input, 5856 faces', 'output, 1000 faces']);
+  const s = await analyse(page, await page.locator('#view').screenshot());
+  assert.ok(s.heatShare > 0.85 && s.covered > 0.05, JSON.stringify(s));
+  // The two meshes sit side by side: pixels on both halves of the view.
+  assert.ok(s.box[0] < s.width * 0.3 && s.box[2] > s.width * 0.7, `mesh pixels span ${s.box}`);
   await page.close();
   assert.deepEqual(errors, []);
 });

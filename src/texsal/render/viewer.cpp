@@ -142,30 +142,36 @@ bool viewer_available() {
   return !assets::viewer_template().empty() && !assets::viewer_script().empty();
 }
 
-std::string viewer_html(const TexturedMesh& mesh, const std::vector<ViewerMap>& maps,
-                        const ViewerOptions& options) {
-  if (!viewer_available())
-    throw InvalidInputError(
-        "this texsal was built without the web viewer (its build found no Node.js or no "
-        "web/node_modules): run scripts/setup, which installs them, then rebuild");
-  const int32_t nf = mesh.num_faces();
-  if (nf <= 0) throw InvalidInputError(mesh.source_path + ": the mesh has no faces to show");
-  for (const ViewerMap& m : maps)
-    if (static_cast<int64_t>(m.values.size()) != nf)
-      throw InvalidInputError("map '" + m.label + "' has " + std::to_string(m.values.size()) +
-                              " values but " + mesh.source_path + " has " + std::to_string(nf) +
-                              " faces");
-  for (const ViewerOptions::Fixation& f : options.fixations)
-    if (f.face < 0 || f.face >= nf)
-      throw InvalidInputError("a fixation lies on face " + std::to_string(f.face) + " but " +
-                              mesh.source_path + " has " + std::to_string(nf) + " faces");
-  const std::string mode =
-      options.mode.empty() ? (maps.empty() ? "textured" : "heat") : options.mode;
-  if (mode != "heat" && mode != "blend" && mode != "textured")
-    throw InvalidInputError("viewer mode '" + mode + "': use heat, blend or textured");
+namespace {
 
-  // Triangles grouped by material (three.js draws one group per material); faces without a
-  // material share a plain grey one at the end.
+// Images as the page reads them: the original encoded bytes, each distinct file once (simplify's
+// output carries copies of its input's images).
+class ImageTable {
+ public:
+  ImageTable(Blob& blob, nlohmann::json& list) : blob_(blob), list_(list) {}
+  int32_t add(const Image& image) {
+    if (image.empty()) return -1;
+    std::string mime;
+    std::vector<uint8_t> bytes = encoded_bytes(image, &mime);
+    for (size_t i = 0; i < kept_.size(); ++i)
+      if (kept_[i] == bytes) return static_cast<int32_t>(i);
+    list_.push_back({{"name", image.name}, {"mime", mime}, {"bytes", blob_.add(bytes)}});
+    kept_.push_back(std::move(bytes));
+    return static_cast<int32_t>(kept_.size() - 1);
+  }
+
+ private:
+  Blob& blob_;
+  nlohmann::json& list_;
+  std::vector<std::vector<uint8_t>> kept_;
+};
+
+// One model of the page: its triangles grouped by material (three.js draws one group per
+// material; faces without a material share a plain grey one at the end), maps and fixations.
+nlohmann::json model_json(const ViewerModel& model, const ViewerOptions& options, Blob& blob,
+                          ImageTable& images) {
+  const TexturedMesh& mesh = *model.mesh;
+  const int32_t nf = mesh.num_faces();
   const int32_t nm = static_cast<int32_t>(mesh.materials.size());
   auto material_of = [&](int32_t f) {
     const int32_t m = mesh.face_materials.empty() ? kNone : mesh.face_materials[f];
@@ -202,52 +208,99 @@ std::string viewer_html(const TexturedMesh& mesh, const std::vector<ViewerMap>& 
     }
   }
 
+  nlohmann::json j;
+  j["name"] = model.name;
+  j["faces"] = nf;
+  j["position"] = blob.add(position);
+  j["normal"] = blob.add(normal);
+  if (!uv.empty()) j["uv"] = blob.add(uv);
+  j["face"] = blob.add(order);
+  j["groups"] = groups;
+  j["materials"] = nlohmann::json::array();
+  for (const Material& m : mesh.materials) {
+    const int32_t i = m.base_color_image;
+    const bool textured = mesh.has_uvs() && i >= 0 && i < static_cast<int32_t>(mesh.images.size());
+    j["materials"].push_back({{"name", m.name},
+                              {"color",
+                               {linear_to_srgb(m.base_color[0]), linear_to_srgb(m.base_color[1]),
+                                linear_to_srgb(m.base_color[2])}},
+                              {"image", textured ? images.add(mesh.images[i]) : -1},
+                              {"wrap", {wrap_name(m.wrap_u), wrap_name(m.wrap_v)}}});
+  }
+  j["materials"].push_back({{"name", "(none)"},
+                            {"color", {0.8, 0.8, 0.8}},
+                            {"image", -1},
+                            {"wrap", {"repeat", "repeat"}}});
+  j["maps"] = nlohmann::json::array();
+  for (const ViewerMap& m : model.maps) {
+    std::vector<float> unused;
+    const std::array<float, 2> lohi = normalize_values(m.values, options.range, &unused);
+    j["maps"].push_back(
+        {{"label", m.label}, {"lo", lohi[0]}, {"hi", lohi[1]}, {"values", blob.add(m.values)}});
+  }
+  j["fixations"] = nlohmann::json::array();
+  for (const ViewerOptions::Fixation& f : model.fixations) {
+    Eigen::Vector3f p = Eigen::Vector3f::Zero();
+    for (int c = 0; c < 3; ++c) p += f.barycentric[c] * mesh.position(mesh.face_vertex(f.face, c));
+    j["fixations"].push_back({p.x(), p.y(), p.z(), f.duration_s});
+  }
+  return j;
+}
+
+void check_model(const ViewerModel& model) {
+  if (model.mesh == nullptr)
+    throw InvalidInputError("viewer model '" + model.name + "' has no mesh");
+  const TexturedMesh& mesh = *model.mesh;
+  const int32_t nf = mesh.num_faces();
+  if (nf <= 0) throw InvalidInputError(mesh.source_path + ": the mesh has no faces to show");
+  for (const ViewerMap& m : model.maps)
+    if (static_cast<int64_t>(m.values.size()) != nf)
+      throw InvalidInputError("map '" + m.label + "' has " + std::to_string(m.values.size()) +
+                              " values but " + mesh.source_path + " has " + std::to_string(nf) +
+                              " faces");
+  for (const ViewerOptions::Fixation& f : model.fixations)
+    if (f.face < 0 || f.face >= nf)
+      throw InvalidInputError("a fixation lies on face " + std::to_string(f.face) + " but " +
+                              mesh.source_path + " has " + std::to_string(nf) + " faces");
+}
+
+}  // namespace
+
+std::string viewer_html(const TexturedMesh& mesh, const std::vector<ViewerMap>& maps,
+                        const ViewerOptions& options) {
+  ViewerModel model;
+  model.name = options.title.empty() ? std::string("mesh") : options.title;
+  model.mesh = &mesh;
+  model.maps = maps;
+  model.fixations = options.fixations;
+  return viewer_html(std::vector<ViewerModel>{std::move(model)}, options);
+}
+
+std::string viewer_html(const std::vector<ViewerModel>& models, const ViewerOptions& options) {
+  if (!viewer_available())
+    throw InvalidInputError(
+        "this texsal was built without the web viewer (its build found no Node.js or no "
+        "web/node_modules): run scripts/setup, which installs them, then rebuild");
+  if (models.empty()) throw InvalidInputError("the viewer needs at least one mesh");
+  size_t nmaps = 0;
+  int64_t nf = 0;
+  for (const ViewerModel& m : models) {
+    check_model(m);
+    nmaps += m.maps.size();
+    nf += m.mesh->num_faces();
+  }
+  const std::string mode = options.mode.empty() ? (nmaps == 0 ? "textured" : "heat") : options.mode;
+  if (mode != "heat" && mode != "blend" && mode != "textured")
+    throw InvalidInputError("viewer mode '" + mode + "': use heat, blend or textured");
+
   Blob blob;
   nlohmann::json meta;
   meta["name"] = options.title.empty() ? std::string("mesh") : options.title;
-  meta["faces"] = nf;
-  meta["position"] = blob.add(position);
-  meta["normal"] = blob.add(normal);
-  if (!uv.empty()) meta["uv"] = blob.add(uv);
-  meta["face"] = blob.add(order);
-  meta["groups"] = groups;
-
-  // Images: the original encoded bytes, each once.
   meta["images"] = nlohmann::json::array();
-  std::vector<int32_t> image_slot(mesh.images.size(), -1);
-  auto add_image = [&](int32_t i) {
-    if (i < 0 || i >= static_cast<int32_t>(mesh.images.size()) || mesh.images[i].empty()) return -1;
-    if (image_slot[i] < 0) {
-      std::string mime;
-      const std::vector<uint8_t> bytes = encoded_bytes(mesh.images[i], &mime);
-      image_slot[i] = static_cast<int32_t>(meta["images"].size());
-      meta["images"].push_back(
-          {{"name", mesh.images[i].name}, {"mime", mime}, {"bytes", blob.add(bytes)}});
-    }
-    return image_slot[i];
-  };
-  meta["materials"] = nlohmann::json::array();
-  for (const Material& m : mesh.materials) {
-    const int32_t image = mesh.has_uvs() ? add_image(m.base_color_image) : -1;
-    meta["materials"].push_back({{"name", m.name},
-                                 {"color",
-                                  {linear_to_srgb(m.base_color[0]), linear_to_srgb(m.base_color[1]),
-                                   linear_to_srgb(m.base_color[2])}},
-                                 {"image", image},
-                                 {"wrap", {wrap_name(m.wrap_u), wrap_name(m.wrap_v)}}});
-  }
-  meta["materials"].push_back({{"name", "(none)"},
-                               {"color", {0.8, 0.8, 0.8}},
-                               {"image", -1},
-                               {"wrap", {"repeat", "repeat"}}});
-
-  meta["maps"] = nlohmann::json::array();
-  for (const ViewerMap& m : maps) {
-    std::vector<float> unused;
-    const std::array<float, 2> lohi = normalize_values(m.values, options.range, &unused);
-    meta["maps"].push_back(
-        {{"label", m.label}, {"lo", lohi[0]}, {"hi", lohi[1]}, {"values", blob.add(m.values)}});
-  }
+  ImageTable images(blob, meta["images"]);
+  meta["models"] = nlohmann::json::array();
+  for (const ViewerModel& m : models)
+    meta["models"].push_back(model_json(m, options, blob, images));
   meta["colormaps"] = nlohmann::json::object();
   for (const auto& [name, map] :
        {std::pair{"turbo", Colormap::kTurbo}, std::pair{"viridis", Colormap::kViridis}}) {
@@ -262,19 +315,14 @@ std::string viewer_html(const TexturedMesh& mesh, const std::vector<ViewerMap>& 
   meta["home"] = {{"azimuth", options.azimuth}, {"elevation", options.elevation}};
   meta["turntable"] = {{"axis", options.turntable_axis},
                        {"deg_per_s", options.turntable_deg_per_s}};
-  meta["fixations"] = nlohmann::json::array();
-  for (const ViewerOptions::Fixation& f : options.fixations) {
-    Eigen::Vector3f p = Eigen::Vector3f::Zero();
-    for (int c = 0; c < 3; ++c) p += f.barycentric[c] * mesh.position(mesh.face_vertex(f.face, c));
-    meta["fixations"].push_back({p.x(), p.y(), p.z(), f.duration_s});
-  }
+  const size_t maps = models.size() == 1 ? models[0].maps.size() : nmaps;
 
   char turntable[64];
   std::snprintf(turntable, sizeof turntable, "%g°/s", std::abs(options.turntable_deg_per_s));
-  const std::string summary = !options.summary.empty()
-                                  ? options.summary
-                                  : std::to_string(nf) + " faces, " + std::to_string(maps.size()) +
-                                        (maps.size() == 1 ? " map" : " maps");
+  const std::string summary =
+      !options.summary.empty()
+          ? options.summary
+          : std::to_string(nf) + " faces, " + std::to_string(maps) + (maps == 1 ? " map" : " maps");
   const std::string title = options.title.empty() ? std::string("mesh") : options.title;
 
   // Fill the template's placeholders, each once, in the template's own text (never inside what
@@ -319,6 +367,11 @@ std::string viewer_html(const TexturedMesh& mesh, const std::vector<ViewerMap>& 
 void write_viewer(const std::string& path, const TexturedMesh& mesh,
                   const std::vector<ViewerMap>& maps, const ViewerOptions& options) {
   write_file_atomic(path, viewer_html(mesh, maps, options));
+}
+
+void write_viewer(const std::string& path, const std::vector<ViewerModel>& models,
+                  const ViewerOptions& options) {
+  write_file_atomic(path, viewer_html(models, options));
 }
 
 }  // namespace texsal::render

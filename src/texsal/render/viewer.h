@@ -40,6 +40,15 @@ struct ViewerOptions {
   std::string generator = "texsal";  ///< written into the page's <meta name="generator">
 };
 
+/// One mesh of a page with several side by side (e.g. simplify's input and output): its maps go
+/// by label, so choosing a map shows each mesh's map of that label, on one colour range.
+struct ViewerModel {
+  std::string name;                    ///< shown above it
+  const TexturedMesh* mesh = nullptr;  ///< not owned; must outlive the call
+  std::vector<ViewerMap> maps;
+  std::vector<ViewerOptions::Fixation> fixations;
+};
+
 /// Whether this build holds the viewer's page and three.js (the build needs Node.js and the npm
 /// packages that scripts/setup installs into web/node_modules).
 bool viewer_available();
@@ -50,8 +59,14 @@ bool viewer_available();
 std::string viewer_html(const TexturedMesh& mesh, const std::vector<ViewerMap>& maps,
                         const ViewerOptions& options);
 
+/// The page for several meshes side by side, in a row across the home view. options.fixations is
+/// not used (each model has its own). Throws as above, naming the mesh.
+std::string viewer_html(const std::vector<ViewerModel>& models, const ViewerOptions& options);
+
 /// viewer_html, written atomically to `path`.
 void write_viewer(const std::string& path, const TexturedMesh& mesh,
                   const std::vector<ViewerMap>& maps, const ViewerOptions& options);
+void write_viewer(const std::string& path, const std::vector<ViewerModel>& models,
+                  const ViewerOptions& options);
 
 }  // namespace texsal::render
