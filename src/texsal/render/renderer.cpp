@@ -213,6 +213,7 @@ Frame Renderer::render(const Camera& camera, const RenderOptions& o,
                            o.background[2] / 255.f);
   std::vector<int64_t> covered(threads, 0);
   parallel_chunks(hgt, threads, 8, [&](int64_t y0, int64_t y1, int t) {
+    int64_t chunk_covered = 0;  // summed here, not in covered[t]: neighbours share a cache line
     for (int64_t y = y0; y < y1; ++y)
       for (int x = 0; x < w; ++x) {
         const Sample& c = centre[y * w + x];
@@ -244,7 +245,7 @@ Frame Renderer::render(const Camera& camera, const RenderOptions& o,
           sum = c.rgb;
           hits = 1;
         }
-        if (hits > 0) ++covered[t];
+        if (hits > 0) ++chunk_covered;
         const float cover = static_cast<float>(hits) / n;
         Eigen::Vector3f rgb;
         uint8_t alpha = 255;
@@ -259,6 +260,7 @@ Frame Renderer::render(const Camera& camera, const RenderOptions& o,
           p[k] = static_cast<uint8_t>(std::lround(255 * std::clamp(rgb[k], 0.f, 1.f)));
         p[3] = alpha;
       }
+    covered[t] += chunk_covered;
   });
   for (int64_t c : covered) frame.covered_pixels += c;
   return frame;
