@@ -20,6 +20,7 @@ option(TEXSAL_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(TEXSAL_REQUIRE_VIEWER
        "Fail when web/node_modules lacks the web viewer's packages (scripts/setup sets it)" OFF)
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
 include(TexsalModule)
 
 if(TEXSAL_SANITIZE)
@@ -61,6 +62,7 @@ if(TEXSAL_WITH_TORCH)
   list(APPEND TEXSAL_BUILT_MODULES nn)
 endif()
 add_subdirectory(src/cli)
+include(TexsalPackage)
 
 if(TEXSAL_BUILD_TESTS)
   enable_testing()

@@ -250,12 +250,12 @@ void run(const std::string& rel, int64_t target, double ratio, int runs, int64_t
   name = name.substr(0, name.find_last_of('.'));
   std::vector<float> sal;
   if (!g_maps.empty()) {
-    const std::string path = g_maps + "/" + name + ".csv";
-    if (!std::filesystem::exists(path)) {
-      std::printf("(%s: no map %s, left out)\n", name.c_str(), path.c_str());
+    const std::string map_path = g_maps + "/" + name + ".csv";
+    if (!std::filesystem::exists(map_path)) {
+      std::printf("(%s: no map %s, left out)\n", name.c_str(), map_path.c_str());
       return;
     }
-    sal = read_face_values(path, nf);
+    sal = read_face_values(map_path, nf);
   } else {
     sal = g_classical ? predict_classical(mesh, SaliencyMethod::kClassical).values
                       : blob_saliency(mesh);

@@ -41,3 +41,10 @@ if(TEXSAL_HAVE_VIEWER)
     message(WARNING "no node, chromium or playwright-core: the browser tests are not built")
   endif()
 endif()
+
+# texsal as an installed package (label "package"): cmake --install into a temporary prefix, and
+# examples/cpp built against it through find_package(texsal) and through pkg-config.
+add_test(NAME Package.InstallAndBuildTheExample
+         COMMAND "${PROJECT_SOURCE_DIR}/tests/package/install_test.sh" "${PROJECT_BINARY_DIR}"
+                 "${PROJECT_SOURCE_DIR}")
+set_tests_properties(Package.InstallAndBuildTheExample PROPERTIES LABELS package TIMEOUT 600)

@@ -11,6 +11,7 @@
 #include "cli/commands.h"
 #include "cli/figure.h"
 #include "cli/fixations_csv.h"
+#include "cli/map_options.h"
 #include "cli/range_option.h"
 #include "texsal/mesh/atomic_file.h"
 #include "texsal/mesh/error.h"
@@ -23,24 +24,16 @@ namespace texsal::cli {
 
 namespace {
 
-struct RenderArgs {
-  std::string mesh;
-  std::vector<std::string> values;
-  std::vector<std::string> labels;
+struct RenderArgs : MapArgs {
   std::string output;
-  std::string mode;
-  float blend = 0.6f;
   int views = 1;
-  double azimuth = 30, elevation = 15, distance = 0, fov = 30;
+  double distance = 0, fov = 30;
   std::string size = "800x800";
-  std::string colormap = "turbo";
-  std::string range;
   bool smooth = false;
   bool transparent = false;
   std::string background = "ffffff";
   int samples = 3;
   int threads = 0;
-  std::string fixations;
 };
 
 void parse_size(const std::string& s, int* w, int* h) {
@@ -74,33 +67,16 @@ void add_render_command(CLI::App& app) {
   auto a = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand(
       "render", "Draw the textured mesh and heat maps of per-face values as a PNG figure");
-  cmd->add_option("mesh", a->mesh, "Mesh file (.obj, .gltf, .glb)")->required();
-  cmd->add_option("--values", a->values,
-                  "Per-face CSV (one value per line, the mesh's face order); repeat for several "
-                  "maps side by side");
-  cmd->add_option("--label", a->labels, "Label of each --values map, in the same order");
+  add_map_options(cmd, *a);
   cmd->add_option("-o,--output", a->output, "Output .png")->required();
-  cmd->add_option("--mode", a->mode,
-                  "textured, heat or blend (default: heat with --values, else textured)");
-  cmd->add_option("--blend", a->blend, "Weight of the heat map over the texture in blend mode")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
   cmd->add_option("--views", a->views, "Turntable views per map (azimuth steps of 360/N)")
       ->check(CLI::Range(1, 36))
-      ->capture_default_str();
-  cmd->add_option("--azimuth", a->azimuth, "Degrees about +y; 0 looks at the +z side")
-      ->capture_default_str();
-  cmd->add_option("--elevation", a->elevation, "Degrees above the horizontal")
-      ->check(CLI::Range(-90.0, 90.0))
       ->capture_default_str();
   cmd->add_option("--distance", a->distance,
                   "Eye distance in bounding radii (0: fit the mesh to the view)")
       ->capture_default_str();
   cmd->add_option("--fov", a->fov, "Vertical field of view, degrees")->capture_default_str();
   cmd->add_option("--size", a->size, "Each view's size, WIDTHxHEIGHT")->capture_default_str();
-  cmd->add_option("--colormap", a->colormap, "turbo or viridis")->capture_default_str();
-  cmd->add_option("--range", a->range,
-                  "Colour range per map: minmax (default), percentile or LO,HI");
   cmd->add_flag("--smooth", a->smooth, "Interpolate the heat map between vertices");
   cmd->add_flag("--transparent", a->transparent, "Transparent background");
   cmd->add_option("--background", a->background, "Background colour, hex RRGGBB")
@@ -110,16 +86,11 @@ void add_render_command(CLI::App& app) {
       ->check(CLI::Range(1, 8))
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "Threads (0: all cores)")->capture_default_str();
-  cmd->add_option("--fixations", a->fixations,
-                  "fixations.csv from texsal gaze: dots on the surface, sized by duration");
   cmd->callback([a]() {
     if (file_extension(a->output) != ".png")
       throw InvalidInputError(a->output + ": texsal render writes .png");
-    if (!a->labels.empty() && a->labels.size() != a->values.size())
-      throw InvalidInputError("--label is given " + std::to_string(a->labels.size()) +
-                              " times for " + std::to_string(a->values.size()) +
-                              " --values maps; give one label per map, or none");
     render::RenderOptions ro;
+    ro.mode = checked_mode(*a);
     parse_size(a->size, &ro.width, &ro.height);
     ro.colormap = parse_colormap(a->colormap);
     ro.background = parse_rgb(a->background);
@@ -128,28 +99,12 @@ void add_render_command(CLI::App& app) {
     ro.samples = a->samples;
     ro.threads = a->threads;
     ro.blend = a->blend;
-    const std::string mode = a->mode.empty() ? (a->values.empty() ? "textured" : "heat") : a->mode;
-    if (mode == "textured") {
-      ro.mode = render::Shading::kTextured;
-    } else if (mode == "heat") {
-      ro.mode = render::Shading::kHeat;
-    } else if (mode == "blend") {
-      ro.mode = render::Shading::kBlend;
-    } else {
-      throw InvalidInputError("--mode '" + mode + "': use textured, heat or blend");
-    }
-    if (ro.mode != render::Shading::kTextured && a->values.empty())
-      throw InvalidInputError("--mode " + mode + " needs at least one --values map");
     const HeatmapOptions range = parse_range(a->range, false);
     const render::OrbitOptions base{a->azimuth, a->elevation, a->distance, a->fov};
     (void)render::orbit_camera(render::BoundingSphere{}, base, 1.0);  // checks fov and distance
 
     const TexturedMesh mesh = load_mesh(a->mesh);
-    if (ro.mode != render::Shading::kHeat && !mesh.has_uvs())
-      std::fprintf(stderr,
-                   "texsal: warning: %s has no texture coordinates: the textured picture shows "
-                   "its base colours with shading\n",
-                   a->mesh.c_str());
+    warn_without_uvs(mesh, *a, ro.mode);
     std::vector<std::vector<float>> maps;
     for (const std::string& v : a->values) maps.push_back(read_face_values(v, mesh.num_faces()));
     FigureOptions fo;

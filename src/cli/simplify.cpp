@@ -79,11 +79,7 @@ void run_simplify(const SimplifyArgs& a) {
   if (!a.view.empty() && file_extension(a.view) != ".html") {
     throw InvalidInputError(a.view + ": --view writes an .html page");
   }
-  if (!a.view.empty() && !render::viewer_available()) {
-    throw InvalidInputError(
-        "--view: this texsal was built without the web viewer (no web/node_modules at build "
-        "time): run scripts/setup, which installs it, then rebuild");
-  }
+  if (!a.view.empty()) render::require_viewer();
   if ((a.faces < 0) == (a.ratio < 0)) {
     throw InvalidInputError("simplify: give exactly one of --faces N or --ratio R");
   }

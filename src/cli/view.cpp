@@ -9,6 +9,7 @@
 
 #include "cli/commands.h"
 #include "cli/fixations_csv.h"
+#include "cli/map_options.h"
 #include "cli/range_option.h"
 #include "texsal/gaze/stimulus.h"
 #include "texsal/mesh/atomic_file.h"
@@ -21,60 +22,26 @@ namespace texsal::cli {
 
 namespace {
 
-struct ViewArgs {
-  std::string mesh;
-  std::vector<std::string> values;
-  std::vector<std::string> labels;
+struct ViewArgs : MapArgs {
   std::string output;
-  std::string mode;
-  float blend = 0.6f;
-  std::string colormap = "turbo";
-  std::string range;
   std::string stimulus;
-  std::string fixations;
   std::string title;
-  double azimuth = 30, elevation = 15;
 };
 
 void add_view_command(CLI::App& app) {
   auto a = std::make_shared<ViewArgs>();
   CLI::App* cmd = app.add_subcommand(
       "view", "Write one self-contained HTML page to explore the mesh and its maps in a browser");
-  cmd->add_option("mesh", a->mesh, "Mesh file (.obj, .gltf, .glb)")->required();
-  cmd->add_option("--values", a->values,
-                  "Per-face CSV (one value per line, the mesh's face order); repeat for more maps");
-  cmd->add_option("--label", a->labels, "Label of each --values map, in the same order");
+  add_map_options(cmd, *a);
   cmd->add_option("-o,--output", a->output, "Output .html")->required();
-  cmd->add_option("--mode", a->mode,
-                  "Starting view: heat, blend or textured (default: heat with --values)");
-  cmd->add_option("--blend", a->blend, "Weight of the heat map over the texture in blend mode")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  cmd->add_option("--colormap", a->colormap, "Starting colour map: turbo or viridis")
-      ->capture_default_str();
-  cmd->add_option("--range", a->range,
-                  "Starting colour range of each map: minmax (default), percentile or LO,HI");
   cmd->add_option("--stimulus", a->stimulus,
                   "Stimulus JSON: the turntable turns about its rotation axis at its speed");
-  cmd->add_option("--fixations", a->fixations,
-                  "fixations.csv from texsal gaze: drawn as dots sized by duration");
   cmd->add_option("--title", a->title, "Page heading (default: the mesh file's name)");
-  cmd->add_option("--azimuth", a->azimuth, "Home view: degrees about +y; 0 looks at the +z side")
-      ->capture_default_str();
-  cmd->add_option("--elevation", a->elevation, "Home view: degrees above the horizontal")
-      ->check(CLI::Range(-90.0, 90.0))
-      ->capture_default_str();
   cmd->callback([a]() {
     if (file_extension(a->output) != ".html")
       throw InvalidInputError(a->output + ": texsal view writes .html");
-    if (!a->labels.empty() && a->labels.size() != a->values.size())
-      throw InvalidInputError("--label is given " + std::to_string(a->labels.size()) +
-                              " times for " + std::to_string(a->values.size()) +
-                              " --values maps; give one label per map, or none");
-    if (!render::viewer_available())
-      throw InvalidInputError(
-          "this texsal was built without the web viewer (no web/node_modules at build time): "
-          "run scripts/setup, which installs it, then rebuild");
+    render::require_viewer();
+    const render::Shading shading = checked_mode(*a);
     render::ViewerOptions vo;
     vo.range = parse_range(a->range, false);
     vo.range.colormap = parse_colormap(a->colormap);
@@ -82,17 +49,8 @@ void add_view_command(CLI::App& app) {
     vo.azimuth = a->azimuth;
     vo.elevation = a->elevation;
     vo.mode = a->mode;
-    if (!vo.mode.empty() && vo.mode != "heat" && vo.mode != "blend" && vo.mode != "textured")
-      throw InvalidInputError("--mode '" + vo.mode + "': use heat, blend or textured");
-    if (vo.mode != "" && vo.mode != "textured" && a->values.empty())
-      throw InvalidInputError("--mode " + vo.mode + " needs at least one --values map");
-
     const TexturedMesh mesh = load_mesh(a->mesh);
-    if (!mesh.has_uvs() && vo.mode != "heat" && !(vo.mode.empty() && !a->values.empty()))
-      std::fprintf(stderr,
-                   "texsal: warning: %s has no texture coordinates: the textured view shows its "
-                   "base colours with shading\n",
-                   a->mesh.c_str());
+    warn_without_uvs(mesh, *a, shading);
     std::vector<render::ViewerMap> maps;
     for (size_t i = 0; i < a->values.size(); ++i) {
       const std::string label =

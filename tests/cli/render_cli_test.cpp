@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 
+#include "cli/map_test_util.h"
 #include "support/test_helpers.h"
 #include "texsal/mesh/image.h"
 #include "texsal/mesh/mesh_io.h"
@@ -15,16 +16,8 @@ namespace fs = std::filesystem;
 namespace texsal {
 namespace {
 
-std::string spot() {
-  return test::corpus_mesh("keenan-crane/spot/spot_textured.obj");
-}
-
-std::string ramp(const std::string& dir) {
-  std::vector<float> v(5856);
-  for (size_t f = 0; f < v.size(); ++f) v[f] = static_cast<float>(f) / v.size();
-  write_face_values(dir + "/ramp.csv", v);
-  return dir + "/ramp.csv";
-}
+using test::ramp;
+using test::spot;
 
 TEST(RenderCli, TwoMapsByThreeViewsMakeTheFigure) {
   const std::string dir = test::temp_dir("render_cli");

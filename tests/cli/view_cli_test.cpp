@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string>
 
+#include "cli/map_test_util.h"
 #include "support/test_helpers.h"
 #include "texsal/mesh/image.h"
 #include "texsal/saliency/face_values.h"
@@ -18,16 +19,8 @@ namespace fs = std::filesystem;
 namespace texsal {
 namespace {
 
-std::string spot() {
-  return test::corpus_mesh("keenan-crane/spot/spot_textured.obj");
-}
-
-std::string ramp(const std::string& dir) {
-  std::vector<float> v(5856);
-  for (size_t f = 0; f < v.size(); ++f) v[f] = static_cast<float>(f) / v.size();
-  write_face_values(dir + "/ramp.csv", v);
-  return dir + "/ramp.csv";
-}
+using test::ramp;
+using test::spot;
 
 std::string read_all(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -3,7 +3,7 @@
 # viewer (texsal view): web/src/ bundled with the pinned three.js of web/package.json by esbuild
 # (both installed into web/node_modules by scripts/setup), linked in as viewer_assets.cpp.
 texsal_add_module(render DEPS texsal::mesh texsal::texture texsal::raycast texsal::util
-                  PRIVATE_DEPS nlohmann_json::nlohmann_json)
+                  PRIVATE_DEPS nlohmann_json::nlohmann_json PRIVATE_HEADERS viewer_assets.h)
 
 set(web "${PROJECT_SOURCE_DIR}/web")
 set(esbuild "${web}/node_modules/.bin/esbuild")

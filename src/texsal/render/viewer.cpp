@@ -142,6 +142,13 @@ bool viewer_available() {
   return !assets::viewer_template().empty() && !assets::viewer_script().empty();
 }
 
+void require_viewer() {
+  if (!viewer_available())
+    throw InvalidInputError(
+        "this texsal was built without the web viewer (its build found no web/node_modules): "
+        "run scripts/setup, which installs the viewer's npm packages, then rebuild");
+}
+
 namespace {
 
 // Images as the page reads them: the original encoded bytes, each distinct file once (simplify's
@@ -277,10 +284,7 @@ std::string viewer_html(const TexturedMesh& mesh, const std::vector<ViewerMap>& 
 }
 
 std::string viewer_html(const std::vector<ViewerModel>& models, const ViewerOptions& options) {
-  if (!viewer_available())
-    throw InvalidInputError(
-        "this texsal was built without the web viewer (its build found no Node.js or no "
-        "web/node_modules): run scripts/setup, which installs them, then rebuild");
+  require_viewer();
   if (models.empty()) throw InvalidInputError("the viewer needs at least one mesh");
   size_t nmaps = 0;
   int64_t nf = 0;

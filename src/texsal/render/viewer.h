@@ -52,6 +52,8 @@ struct ViewerModel {
 /// Whether this build holds the viewer's page and three.js (the build needs Node.js and the npm
 /// packages that scripts/setup installs into web/node_modules).
 bool viewer_available();
+/// Throws InvalidInputError saying how to get the viewer when !viewer_available().
+void require_viewer();
 
 /// The whole HTML page. Throws InvalidInputError for a mesh without faces, a map of the wrong
 /// length (naming its label) or a fixation on a face the mesh does not have, and
