@@ -1,5 +1,5 @@
-// texsal/render: pictures of real meshes that are not blank, centred and framed; the same on 1
-// and 2 threads; heat colours where the values put them; transparency; bad input.
+// texsal/render: pictures of real meshes (PNGs, read back) that are not blank, centred and framed;
+// the same on 1 and 2 threads; heat colours where the values put them; transparency; bad input.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,6 +8,7 @@
 
 #include "support/test_helpers.h"
 #include "texsal/mesh/error.h"
+#include "texsal/mesh/image.h"
 #include "texsal/mesh/mesh_io.h"
 #include "texsal/render/renderer.h"
 
@@ -60,7 +61,11 @@ TEST(Render, EveryCorpusMeshInEveryModeIsCentredAndFramed) {
       const RenderOptions o = small(mode);
       const Camera cam = orbit_camera(r.sphere(), OrbitOptions{}, 1.0);
       const Frame f = r.render(cam, o, mode == Shading::kTextured ? nullptr : &values);
-      const Coverage c = coverage_of(f.image);
+      // Checked on the PNG as written and read back, as a user's viewer would see it.
+      const std::vector<uint8_t> png = encode_png(f.image);
+      const Image back = decode_image(png.data(), png.size(), entry.path + ".png");
+      ASSERT_EQ(back.channels, 4);
+      const Coverage c = coverage_of(back);
       EXPECT_GT(c.fraction, 0.03) << "nearly blank";
       EXPECT_LT(c.fraction, 0.80) << "the mesh overflows the frame";
       EXPECT_NEAR(c.cx, 0.5, 0.15);
