@@ -1,10 +1,16 @@
 # cmake -DTEMPLATE=<viewer.html> -DSCRIPT=<bundle.js or empty> -DOUT=<viewer_assets.cpp> -P EmbedViewer.cmake
 # Writes the viewer's page template and bundled script as C++ raw string literals
 # (texsal/render/viewer_assets.h). Without SCRIPT both are empty: the build had no viewer bundle.
+# The script is made safe to inline in <script> here, once: "</" would end the element early and
+# "<!--" would change how the HTML parser reads it; JS reads "<\/" and "<\!--" the same.
 set(delimiter "texsal_embed")
 
-function(texsal_literal file var)
+function(texsal_literal file var for_script)
   file(READ "${file}" text)
+  if(for_script)
+    string(REPLACE "</" "<\\/" text "${text}")
+    string(REPLACE "<!--" "<\\!--" text "${text}")
+  endif()
   string(FIND "${text}" ")${delimiter}\"" clash)
   if(NOT clash EQUAL -1)
     message(FATAL_ERROR "${file} contains the raw-string delimiter )${delimiter}\"")
@@ -25,8 +31,8 @@ function(texsal_literal file var)
 endfunction()
 
 if(SCRIPT)
-  texsal_literal("${TEMPLATE}" template_literal)
-  texsal_literal("${SCRIPT}" script_literal)
+  texsal_literal("${TEMPLATE}" template_literal OFF)
+  texsal_literal("${SCRIPT}" script_literal ON)
 else()
   set(template_literal "\"\"")
   set(script_literal "\"\"")

@@ -14,6 +14,7 @@
 #include "cli/canvas.h"
 #include "texsal/mesh/image.h"
 #include "texsal/render/renderer.h"
+#include "texsal/render/viewer.h"
 #include "texsal/texture/heatmap.h"
 
 namespace texsal::cli {
@@ -92,9 +93,8 @@ struct FigureOptions {
   render::OrbitOptions orbit;    ///< the first view; the others step the azimuth by 360/views
   int views = 1;
   HeatmapOptions range;  ///< colour range rule of every row
-  /// Fixation dots: (face, barycentric) and duration in seconds.
-  std::vector<std::pair<int32_t, std::array<float, 3>>> dots;
-  std::vector<float> dot_seconds;
+  /// Fixations, drawn as dots sized by duration (as read by read_fixations_csv).
+  std::vector<render::ViewerOptions::Fixation> fixations;
 };
 
 inline std::string figure_number(float v) {
@@ -117,7 +117,11 @@ inline Image compose_figure(const render::Renderer& renderer, const std::vector<
   Figure fig(fo.views * ro.width, n * row_h, ro.background, ro.transparent);
   const Rgb ink = {30, 30, 30};
   float longest = 0.f;
-  for (const float s : fo.dot_seconds) longest = std::max(longest, s);
+  std::vector<std::pair<int32_t, std::array<float, 3>>> dots;
+  for (const render::ViewerOptions::Fixation& f : fo.fixations) {
+    longest = std::max(longest, f.duration_s);
+    dots.push_back({f.face, f.barycentric});
+  }
   for (int r = 0; r < n; ++r) {
     const std::vector<float>* values = rows.empty() ? nullptr : rows[r].values;
     render::RenderOptions o = ro;
@@ -136,13 +140,13 @@ inline Image compose_figure(const render::Renderer& renderer, const std::vector<
       const render::Camera cam =
           render::orbit_camera(renderer.sphere(), orbit, static_cast<double>(ro.width) / ro.height);
       last = renderer.render(cam, o, values);
-      if (!fo.dots.empty()) {
+      if (!dots.empty()) {
         // Radius from 0.3 % to 1.1 % of the view's height, growing with the square root of the
         // duration (the dot's area with the duration); hidden fixations are left out.
-        const auto at = renderer.project(cam, ro.width, ro.height, fo.dots);
-        for (size_t i = 0; i < fo.dots.size(); ++i) {
+        const auto at = renderer.project(cam, ro.width, ro.height, dots);
+        for (size_t i = 0; i < dots.size(); ++i) {
           if (!at[i].visible) continue;
-          const double share = longest > 0 ? std::sqrt(fo.dot_seconds[i] / longest) : 1.0;
+          const double share = longest > 0 ? std::sqrt(fo.fixations[i].duration_s / longest) : 1.0;
           draw_dot(last.image, at[i].x, at[i].y, ro.height * (0.003 + 0.008 * share));
         }
       }

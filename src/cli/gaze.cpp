@@ -93,17 +93,12 @@ void write_gaze_pictures(const fs::path& dir, const TexturedMesh& mesh, const St
                std::to_string(study.participants.size()) + " participants";
   vo.turntable_axis = {stimulus.axis.x(), stimulus.axis.y(), stimulus.axis.z()};
   vo.turntable_deg_per_s = stimulus.deg_per_s;
-  FigureOptions fo;
   for (const ParticipantMaps& p : study.participants)
     for (const FixationRecord& f : p.fixations) {
       if (f.face < 0) continue;  // its sample did not hit the mesh
-      const std::array<float, 3> b = {static_cast<float>(f.barycentric[0]),
-                                      static_cast<float>(f.barycentric[1]),
-                                      static_cast<float>(f.barycentric[2])};
-      const float seconds = static_cast<float>(f.ivt.duration_s());
-      vo.fixations.push_back({f.face, b, seconds});
-      fo.dots.push_back({f.face, b});
-      fo.dot_seconds.push_back(seconds);
+      vo.fixations.push_back({f.face,
+                              {f.barycentric[0], f.barycentric[1], f.barycentric[2]},
+                              static_cast<float>(f.ivt.duration_s())});
     }
   if (render::viewer_available()) {
     render::write_viewer((dir / "view.html").string(), mesh,
@@ -113,6 +108,8 @@ void write_gaze_pictures(const fs::path& dir, const TexturedMesh& mesh, const St
                  "texsal gaze: view.html left out: this build has no web viewer (run "
                  "scripts/setup, then rebuild)\n");
   }
+  FigureOptions fo;
+  fo.fixations = vo.fixations;
   fo.render.width = fo.render.height = 360;
   fo.render.mode = render::Shading::kHeat;
   fo.views = 3;

@@ -112,12 +112,7 @@ void add_render_command(CLI::App& app) {
     fo.orbit = base;
     fo.views = a->views;
     fo.range = range;
-    if (!a->fixations.empty())
-      for (const render::ViewerOptions::Fixation& f :
-           read_fixations_csv(a->fixations, mesh.num_faces())) {
-        fo.dots.push_back({f.face, f.barycentric});
-        fo.dot_seconds.push_back(f.duration_s);
-      }
+    if (!a->fixations.empty()) fo.fixations = read_fixations_csv(a->fixations, mesh.num_faces());
     std::vector<FigureRow> rows;
     for (size_t i = 0; i < maps.size(); ++i)
       rows.push_back({a->labels.empty() ? std::string() : a->labels[i], &maps[i]});

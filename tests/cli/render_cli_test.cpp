@@ -53,25 +53,14 @@ TEST(RenderCli, BadInputIsOneLineAndLeavesNoFile) {
   const std::string dir = test::temp_dir("render_cli_bad");
   const std::string short_csv = test::write_text(dir + "/short.csv", "0.5\n0.25\n");
   const std::string out = dir + "/out.png";
-  struct Case {
-    std::string args, message;
-  };
-  const std::vector<Case> cases = {
-      {"--values '" + short_csv + "'", "short.csv"},
-      {"--values '" + ramp(dir) + "' --colormap jet", "jet"},
-      {"--mode heat", "needs at least one --values map"},
-      {"--size 12", "WIDTHxHEIGHT"},
-      {"--distance 0.5", "inside the mesh's bounding sphere"},
-  };
-  for (const Case& c : cases) {
-    SCOPED_TRACE(c.args);
-    const test::RunResult r =
-        test::run_texsal("render '" + spot() + "' " + c.args + " -o '" + out + "'");
-    EXPECT_EQ(r.exit_code, 1);
-    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_FALSE(fs::exists(out));
-  }
+  test::expect_one_line_failures("render", out,
+                                 {
+                                     {"--values '" + short_csv + "'", "short.csv"},
+                                     {"--values '" + ramp(dir) + "' --colormap jet", "jet"},
+                                     {"--mode heat", "needs at least one --values map"},
+                                     {"--size 12", "WIDTHxHEIGHT"},
+                                     {"--distance 0.5", "inside the mesh's bounding sphere"},
+                                 });
   // An output folder that cannot be written.
   const std::string blocked = test::write_text(dir + "/file", "x");
   const test::RunResult r =

@@ -85,27 +85,17 @@ TEST(ViewCli, BadInputIsOneLineAndLeavesNoFile) {
   const std::string dir = test::temp_dir("view_cli_bad");
   const std::string short_csv = test::write_text(dir + "/short.csv", "0.5\n0.25\n");
   const std::string out = dir + "/out.html";
-  struct Case {
-    std::string args, message;
-  };
-  const std::vector<Case> cases = {
-      {"--values '" + short_csv + "'", "short.csv"},
-      {"--values '" + ramp(dir) + "' --colormap jet", "jet"},
-      {"--mode heat", "needs at least one --values map"},
-      {"--mode wireframe --values '" + ramp(dir) + "'", "use heat, blend or textured"},
-      {"--fixations '" + fixations(dir, 5856) + "'", "line 3: face 5856 but the mesh has 5856"},
-      {"--fixations '" + short_csv + "'", "no 'duration_s' column"},
-      {"--label a --label b --values '" + ramp(dir) + "'", "give one label per map"},
-  };
-  for (const Case& c : cases) {
-    SCOPED_TRACE(c.args);
-    const test::RunResult r =
-        test::run_texsal("view '" + spot() + "' " + c.args + " -o '" + out + "'");
-    EXPECT_EQ(r.exit_code, 1);
-    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_FALSE(fs::exists(out));
-  }
+  test::expect_one_line_failures(
+      "view", out,
+      {
+          {"--values '" + short_csv + "'", "short.csv"},
+          {"--values '" + ramp(dir) + "' --colormap jet", "jet"},
+          {"--mode heat", "needs at least one --values map"},
+          {"--mode wireframe --values '" + ramp(dir) + "'", "use heat, blend or textured"},
+          {"--fixations '" + fixations(dir, 5856) + "'", "line 3: face 5856 but the mesh has 5856"},
+          {"--fixations '" + short_csv + "'", "no 'duration_s' column"},
+          {"--label a --label b --values '" + ramp(dir) + "'", "give one label per map"},
+      });
   const test::RunResult ext = test::run_texsal("view '" + spot() + "' -o '" + dir + "/x.png'");
   EXPECT_EQ(ext.exit_code, 1);
   EXPECT_NE(ext.err.find("writes .html"), std::string::npos) << ext.err;

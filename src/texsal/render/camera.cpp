@@ -16,17 +16,45 @@ double radians(double deg) {
 }
 }  // namespace
 
+namespace {
+
+// The camera's screen frame: forward, right and up unit vectors, and the half extents of the image
+// plane at distance 1.
+struct ScreenFrame {
+  Eigen::Vector3d f, r, u;
+  double half_w, half_h;
+};
+
+ScreenFrame screen_frame(const Camera& c, int width, int height) {
+  ScreenFrame s;
+  s.f = c.forward();
+  s.r = s.f.cross(c.up).normalized();
+  s.u = s.r.cross(s.f);
+  s.half_h = std::tan(radians(c.fov) / 2);
+  s.half_w = s.half_h * width / static_cast<double>(height);
+  return s;
+}
+
+}  // namespace
+
 Ray Camera::ray(double x, double y, int width, int height) const {
-  const Eigen::Vector3d f = forward();
-  const Eigen::Vector3d r = f.cross(up).normalized();
-  const Eigen::Vector3d u = r.cross(f);
-  const double half_h = std::tan(radians(fov) / 2);
-  const double half_w = half_h * width / static_cast<double>(height);
-  const double sx = (2 * x / width - 1) * half_w, sy = (1 - 2 * y / height) * half_h;
+  const ScreenFrame s = screen_frame(*this, width, height);
+  const double sx = (2 * x / width - 1) * s.half_w, sy = (1 - 2 * y / height) * s.half_h;
   Ray ray;
   ray.origin = eye.cast<float>();
-  ray.dir = (f + sx * r + sy * u).normalized().cast<float>();
+  ray.dir = (s.f + sx * s.r + sy * s.u).normalized().cast<float>();
   return ray;
+}
+
+bool Camera::project(const Eigen::Vector3d& point, int width, int height, double* x,
+                     double* y) const {
+  const ScreenFrame s = screen_frame(*this, width, height);
+  const Eigen::Vector3d d = point - eye;
+  const double depth = d.dot(s.f);
+  if (!(depth > 0)) return false;
+  *x = (d.dot(s.r) / depth / s.half_w + 1) * width / 2;
+  *y = (1 - d.dot(s.u) / depth / s.half_h) * height / 2;
+  return true;
 }
 
 BoundingSphere bounding_sphere(const TexturedMesh& mesh) {

@@ -25,6 +25,9 @@ struct Camera {
 
   /// The ray through image point (x, y) of a width x height image (pixel centres at +0.5; y down).
   Ray ray(double x, double y, int width, int height) const;
+  /// The inverse of ray(): where `point` lands in a width x height image, in the same pixel
+  /// coordinates. False (x, y untouched) for a point at or behind the eye's plane.
+  bool project(const Eigen::Vector3d& point, int width, int height, double* x, double* y) const;
   /// Unit view direction (eye towards target).
   Eigen::Vector3d forward() const { return (target - eye).normalized(); }
 };

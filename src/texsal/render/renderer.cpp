@@ -73,11 +73,6 @@ bool Renderer::has_uvs() const {
 std::vector<Renderer::ScreenPoint> Renderer::project(
     const Camera& camera, int width, int height,
     const std::vector<std::pair<int32_t, std::array<float, 3>>>& surface_points) const {
-  const Eigen::Vector3d f = camera.forward();
-  const Eigen::Vector3d r = f.cross(camera.up).normalized();
-  const Eigen::Vector3d u = r.cross(f);
-  const double half_h = std::tan(camera.fov * M_PI / 360);
-  const double half_w = half_h * width / static_cast<double>(height);
   std::vector<ScreenPoint> out;
   out.reserve(surface_points.size());
   for (const auto& [face, b] : surface_points) {
@@ -88,11 +83,8 @@ std::vector<Renderer::ScreenPoint> Renderer::project(
                               " faces");
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
     for (int k = 0; k < 3; ++k) p += b[k] * impl_->scene.corner(face, k).cast<double>();
-    const Eigen::Vector3d d = p - camera.eye;
-    const double depth = d.dot(f);
-    if (depth > 0) {
-      s.x = (d.dot(r) / depth / half_w + 1) * width / 2;
-      s.y = (1 - d.dot(u) / depth / half_h) * height / 2;
+    if (camera.project(p, width, height, &s.x, &s.y)) {
+      const Eigen::Vector3d d = p - camera.eye;
       Ray ray;
       ray.origin = camera.eye.cast<float>();
       ray.dir = d.normalized().cast<float>();

@@ -83,9 +83,9 @@ std::string html_escape(const std::string& s) {
   return out;
 }
 
-// Text inside <script>: "</" would end the element early and "<!--" would change how the HTML
-// parser reads it. JS strings read "<\/" as "</" and "<\!--" as "<!--"; in JSON, where '<' is only
-// ever inside a string, it becomes \u003c.
+// JSON inside <script>: "</" would end the element early and "<!--" would change how the HTML
+// parser reads it. '<' is only ever inside a JSON string, where \u003c reads the same. (The
+// bundled script is made safe the same way at build time, cmake/EmbedViewer.cmake.)
 std::string json_in_script(const std::string& json) {
   std::string out;
   out.reserve(json.size());
@@ -96,13 +96,6 @@ std::string json_in_script(const std::string& json) {
       out += c;
   }
   return out;
-}
-
-std::string script_safe(std::string s) {
-  for (const char* bad : {"</", "<!--"})
-    for (size_t at = s.find(bad); at != std::string::npos; at = s.find(bad, at + 2))
-      s.insert(at + 1, "\\");
-  return s;
 }
 
 const char* wrap_name(WrapMode w) {
@@ -297,9 +290,10 @@ std::string viewer_html(const std::vector<ViewerModel>& models, const ViewerOpti
   if (mode != "heat" && mode != "blend" && mode != "textured")
     throw InvalidInputError("viewer mode '" + mode + "': use heat, blend or textured");
 
+  const std::string title = options.title.empty() ? std::string("mesh") : options.title;
   Blob blob;
   nlohmann::json meta;
-  meta["name"] = options.title.empty() ? std::string("mesh") : options.title;
+  meta["name"] = title;
   meta["images"] = nlohmann::json::array();
   ImageTable images(blob, meta["images"]);
   meta["models"] = nlohmann::json::array();
@@ -319,15 +313,13 @@ std::string viewer_html(const std::vector<ViewerModel>& models, const ViewerOpti
   meta["home"] = {{"azimuth", options.azimuth}, {"elevation", options.elevation}};
   meta["turntable"] = {{"axis", options.turntable_axis},
                        {"deg_per_s", options.turntable_deg_per_s}};
-  const size_t maps = models.size() == 1 ? models[0].maps.size() : nmaps;
 
   char turntable[64];
   std::snprintf(turntable, sizeof turntable, "%g°/s", std::abs(options.turntable_deg_per_s));
-  const std::string summary =
-      !options.summary.empty()
-          ? options.summary
-          : std::to_string(nf) + " faces, " + std::to_string(maps) + (maps == 1 ? " map" : " maps");
-  const std::string title = options.title.empty() ? std::string("mesh") : options.title;
+  const std::string summary = !options.summary.empty()
+                                  ? options.summary
+                                  : std::to_string(nf) + " faces, " + std::to_string(nmaps) +
+                                        (nmaps == 1 ? " map" : " maps");
 
   // Fill the template's placeholders, each once, in the template's own text (never inside what
   // was already put in).
@@ -339,7 +331,7 @@ std::string viewer_html(const std::vector<ViewerModel>& models, const ViewerOpti
       {"@TURNTABLE@", turntable},
       {"@META@", json_in_script(meta.dump())},
       {"@BLOB@", base64(blob.bytes())},
-      {"@SCRIPT@", script_safe(std::string(assets::viewer_script()))},
+      {"@SCRIPT@", std::string(assets::viewer_script())},
   };
   std::string html;
   html.reserve(tpl.size() + blob.bytes().size() * 4 / 3 + assets::viewer_script().size() + 4096);

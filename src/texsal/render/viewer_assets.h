@@ -7,6 +7,7 @@
 namespace texsal::render::assets {
 
 std::string_view viewer_template();  ///< web/src/viewer.html with its @...@ placeholders
-std::string_view viewer_script();    ///< web/src/viewer.js bundled with three.js (minified)
+/// web/src/viewer.js bundled with three.js (minified), safe to inline: no "</" or "<!--".
+std::string_view viewer_script();
 
 }  // namespace texsal::render::assets
